@@ -1,0 +1,56 @@
+"""The package as a whole: the core never imports viser; the CLI; the README's example; lint."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CORE = ["webviz", "webviz.arm", "webviz.kinematics", "webviz.errors", "webviz.bench"]
+
+
+def run(*args, **kwargs):
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT,
+                          **kwargs)
+
+
+def test_core_imports_without_viser():
+    code = ("import sys; sys.modules['viser'] = None\n"  # any 'import viser' now fails
+            f"import {', '.join(CORE)}\n"
+            "import webviz; arm = webviz.load_arm(); webviz.fk(arm, [0] * 5)\n"
+            "assert 'viser' not in [m.split('.')[0] for m in sys.modules if sys.modules[m]]")
+    out = run("-c", code)
+    assert out.returncode == 0, out.stderr
+
+
+def test_help_lists_the_subcommands():
+    out = run("-m", "webviz", "--help")
+    assert out.returncode == 0
+    assert "bench" in out.stdout
+
+
+def test_unknown_bench_section_is_one_line_and_nonzero():
+    out = run("-m", "webviz", "bench", "--only", "nonsense")
+    assert out.returncode != 0
+    assert out.stderr.strip().count("\n") == 0 and "unknown bench section" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_readme_python_examples_run():
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
+
+
+def test_ruff_is_clean():
+    ruff = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
+    if not Path(ruff).exists():
+        pytest.skip("ruff is not installed (it is in the test extra)")
+    out = subprocess.run([ruff, "check", "webviz", "tests"], capture_output=True, text=True,
+                         cwd=ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr

@@ -1,0 +1,21 @@
+"""webviz: a browser lab for robot-arm trajectories, and the planning back end behind it."""
+
+from .arm import Arm as Arm
+from .arm import load_arm as load_arm
+from .errors import InfeasibleError as InfeasibleError
+from .errors import InvalidInputError as InvalidInputError
+from .errors import NotConvergedError as NotConvergedError
+from .errors import UnreachableError as UnreachableError
+from .errors import WebvizError as WebvizError
+from .kinematics import BRANCHES as BRANCHES
+from .kinematics import IKResult as IKResult
+from .kinematics import ToolTarget as ToolTarget
+from .kinematics import fk as fk
+from .kinematics import ik as ik
+from .kinematics import ik_numeric as ik_numeric
+from .kinematics import jacobian as jacobian
+from .kinematics import resolved_rate as resolved_rate
+from .kinematics import tool_pose as tool_pose
+from .kinematics import tool_target as tool_target
+
+__version__ = "0.1.0"

@@ -1,0 +1,25 @@
+"""The few exceptions webviz raises on purpose.
+
+Every message names the quantity, the index, the value and the limit it broke, so a user can fix
+the input without reading code: ``vmax[2] = -1.0 must be > 0``.
+"""
+
+
+class WebvizError(Exception):
+    """Base class of every error webviz raises deliberately."""
+
+
+class InvalidInputError(WebvizError, ValueError):
+    """An argument has the wrong shape, type or value (NaN, out of range, malformed file)."""
+
+
+class InfeasibleError(WebvizError):
+    """The request is well formed but cannot be met (too short a duration, an unreachable pose)."""
+
+
+class UnreachableError(InfeasibleError):
+    """A pose or tool position the arm cannot reach within its joint limits."""
+
+
+class NotConvergedError(WebvizError):
+    """An iterative solver stopped without meeting its tolerance."""
