@@ -7,6 +7,9 @@ from .errors import InvalidInputError as InvalidInputError
 from .errors import NotConvergedError as NotConvergedError
 from .errors import UnreachableError as UnreachableError
 from .errors import WebvizError as WebvizError
+from .files import read_csv as read_csv
+from .files import read_waypoints as read_waypoints
+from .files import write_csv as write_csv
 from .kinematics import BRANCHES as BRANCHES
 from .kinematics import IKResult as IKResult
 from .kinematics import ToolTarget as ToolTarget
@@ -17,5 +20,11 @@ from .kinematics import jacobian as jacobian
 from .kinematics import resolved_rate as resolved_rate
 from .kinematics import tool_pose as tool_pose
 from .kinematics import tool_target as tool_target
+from .laws import METHODS as METHODS
+from .limits import Limits as Limits
+from .metrics import Metrics as Metrics
+from .metrics import metrics as metrics
+from .planning import plan as plan
+from .trajectory import Trajectory as Trajectory
 
 __version__ = "0.1.0"

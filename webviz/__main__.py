@@ -1,4 +1,4 @@
-"""The command line: ``python -m webviz [bench]``."""
+"""The command line: ``python -m webviz [plan | bench]``."""
 
 from __future__ import annotations
 
@@ -15,12 +15,64 @@ def _parser() -> argparse.ArgumentParser:
         description="webviz: a browser lab for robot-arm trajectories.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    p = sub.add_parser("plan", help="plan a trajectory from a waypoint file, write CSV + JSON",
+                       description="Plan a trajectory and write it as CSV with a JSON sidecar. "
+                       "Units: SI and radians.")
+    p.add_argument("--method", required=True, help="one of: " + ", ".join(_methods()))
+    p.add_argument("--waypoints", required=True, metavar="FILE",
+                   help="YAML/JSON with points: (m) or joints: (rad), or CSV with a header")
+    p.add_argument("--space", choices=("joint", "task"), default="joint",
+                   help="interpolate joint angles or the tool position (default: joint)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="total time in s (default: as fast as the limits allow)")
+    p.add_argument("--samples", type=int, default=200, metavar="N", help="default: 200")
+    p.add_argument("--vmax", type=_floats, metavar="V", help="velocity limit, one or per axis "
+                   "(comma-separated)")
+    p.add_argument("--amax", type=_floats, metavar="A", help="acceleration limit")
+    p.add_argument("--jmax", type=_floats, metavar="J", help="jerk limit")
+    p.add_argument("--via", choices=("stop", "pass"), help="at interior waypoints "
+                   "(default: the method's own)")
+    p.add_argument("--pitch", type=float, metavar="RAD",
+                   help="tool approach pitch for position waypoints (default: chosen)")
+    p.add_argument("--out", required=True, metavar="traj.csv",
+                   help="CSV to write; the sidecar gets the same name with .json")
     bench = sub.add_parser("bench", help="time the planning back end (medians and spread)")
     bench.add_argument("--quick", action="store_true", help="fewer repetitions (under 30 s)")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
     bench.add_argument("--only", action="append", metavar="SECTION",
                        help="run only this section (repeatable)")
     return parser
+
+
+def _methods() -> tuple[str, ...]:
+    from .laws import METHODS
+
+    return METHODS
+
+
+def _floats(text: str):
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number or a comma-separated "
+                                         "list of numbers") from None
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def _plan(args) -> int:
+    from .files import read_waypoints, write_csv
+    from .limits import Limits
+    from .metrics import metrics
+    from .planning import plan
+
+    waypoints, kind = read_waypoints(args.waypoints)
+    traj = plan(args.method, waypoints, kind=kind, space=args.space, duration=args.duration,
+                samples=args.samples, limits=Limits(args.vmax, args.amax, args.jmax),
+                via=args.via, pitch=args.pitch)
+    csv_path, json_path = write_csv(traj, args.out)
+    m = metrics(traj)
+    print(f"{traj.method}, {traj.space} space: {m.summary()} -> {csv_path}, {json_path}")
+    return 0
 
 
 def _bench(args) -> int:
@@ -39,6 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     try:
+        if args.command == "plan":
+            return _plan(args)
         if args.command == "bench":
             return _bench(args)
         parser.print_help()

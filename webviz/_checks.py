@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .errors import InvalidInputError
@@ -29,9 +31,8 @@ def finite_array(name: str, value, *, last: tuple[int, ...] | None = None,
     if arr.ndim < ndim_min:
         raise InvalidInputError(f"{name} must have at least {ndim_min} dimension(s), "
                                 f"got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        flat = int(np.flatnonzero(bad)[0])
+    if not math.isfinite(arr.sum()) and not np.isfinite(arr).all():  # sum: a fast first look
+        flat = int(np.flatnonzero(~np.isfinite(arr))[0])
         where = f"[{_index(arr.shape, flat)}]" if arr.ndim else ""
         raise InvalidInputError(f"{name}{where} = {arr.flat[flat]} must be finite")
     return arr

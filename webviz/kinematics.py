@@ -618,3 +618,59 @@ def resolved_rate(arm: Arm, q, twist, *, damping: float = 1e-3) -> np.ndarray:
         return np.linalg.solve(A, (Jt @ twist[..., None]))[..., 0]
     A = J @ Jt + damping**2 * np.eye(rows)
     return (Jt @ np.linalg.solve(A, twist[..., None]))[..., 0]
+
+
+# ----------------------------------------------------------------------------- IK along a path
+
+
+def ik_path(arm: Arm, pos, vel, acc, jerk, pitch: float, roll: float):
+    """Joint angles and their first three time derivatives along a tool path.
+
+    The tool centre point follows ``pos`` (N, 3) with the given time derivatives (each (N, 3));
+    the approach pitch and the roll (see ``ToolTarget``) stay constant. The closed-form IK is
+    evaluated with Taylor jets (``webviz.jets``), so the joint derivatives are exact.
+
+    Returns ``(q, ok)``: q (4, 4, N, 5) indexed [derivative order, branch, sample, joint] and
+    ok (4, N), whether each branch reaches each sample (within reach, off singularities, finite
+    derivatives; joint limits are not checked here). Branches: q1 toward the tool's azimuth
+    (0, 1) or opposite (2, 3); elbow q3 >= 0 (0, 2) or <= 0 (1, 3).
+    """
+    from . import jets as J
+
+    l1, l2, l3, l4, l5 = arm.lengths
+    L = l4 + l5
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    jet = [tuple(np.asarray(a, dtype=float)[:, i] for a in (pos, vel, acc, jerk))
+           for i in range(3)]
+    px, py, pz = jet
+    rho2 = J.add(J.mul(px, px), J.mul(py, py))
+    n = len(px[0])
+    on_axis = rho2[0] <= 1e-18
+    rho = J.sqrt(J.add(rho2, J.const(np.where(on_axis, 1.0, 0.0), px[0])))
+    psi = J.atan2(py, px)
+    r = J.shift(rho, -L * cp)  # the wrist's radial coordinate along the tool's azimuth
+    s = J.shift(pz, -L * sp - l1)
+    c = J.scale(J.shift(J.add(J.mul(r, r), J.mul(s, s)), -(l2 * l2 + l3 * l3)),
+                1.0 / (2 * l2 * l3))
+    reach = np.abs(c[0]) < 1.0
+    c_safe = (np.where(reach, c[0], 0.0),) + tuple(np.where(reach, d, 0.0) for d in c[1:])
+    q3 = J.acos(c_safe)
+    sin3 = J.sqrt(J.sub(J.const(1.0, px[0]), J.mul(c_safe, c_safe)))
+    beta = J.atan2(J.scale(sin3, l3), J.shift(J.scale(c_safe, l3), l2))
+
+    q = np.empty((4, 4, n, 5))
+    for branch, (back, e) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
+        rb = J.scale(r, -1.0 if back else 1.0)
+        gamma = J.atan2(rb, s)
+        phi2 = J.sub(gamma, J.scale(beta, e))
+        phi4 = math.atan2(-cp if back else cp, sp)
+        q4 = J.shift(J.add(phi2, J.scale(q3, e)), -phi4)
+        for order in range(4):
+            q[order, branch, :, 0] = psi[order] + (math.pi * back if order == 0 else 0.0)
+            q[order, branch, :, 1] = -phi2[order]
+            q[order, branch, :, 2] = e * q3[order]
+            q[order, branch, :, 3] = q4[order]
+            q[order, branch, :, 4] = (roll - math.pi * back) if order == 0 else 0.0
+    finite = np.isfinite(q).all(axis=(0, 3))
+    ok = finite & (reach & ~on_axis)[None, :]
+    return q, ok

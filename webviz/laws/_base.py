@@ -1,0 +1,101 @@
+"""What every law receives and declares, and the timing helpers they share."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InfeasibleError
+from ..limits import ResolvedLimits
+from ..ppoly import PiecewisePoly
+
+BOUNDARY_KEYS = ("v0", "v1", "a0", "a1", "j0", "j1")
+
+
+@dataclass(frozen=True)
+class LawInput:
+    """A validated request: waypoints (K, D) with K >= 2 and no zero-length segment."""
+
+    waypoints: np.ndarray
+    duration: float | None  # None: as fast as the limits allow
+    limits: ResolvedLimits
+    via: str  # "stop" or "pass"
+    boundary: dict[str, np.ndarray] = field(default_factory=dict)  # given v0, v1, ... (D,)
+    options: dict[str, object] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Law:
+    name: str
+    build: Callable[[LawInput], tuple[PiecewisePoly, np.ndarray]]  # (law, waypoint times (K,))
+    vias: tuple[str, ...]  # waypoint modes offered; the first is the default
+    boundary: tuple[str, ...]  # boundary derivatives a caller may set (subset of BOUNDARY_KEYS)
+    respects_limits: bool  # True: never exceeds vel/acc (and jerk, if it uses one)
+    summary: str
+    options: tuple[str, ...] = ()
+
+
+def split_duration(total: float, weights: np.ndarray) -> np.ndarray:
+    """Segment durations proportional to ``weights`` summing to ``total`` (exactly at the end)."""
+    if len(weights) == 1:
+        return np.array([total])
+    durations = weights * (total / weights.sum())
+    durations[-1] = total - durations[:-1].sum()
+    return durations
+
+
+def breakpoints(durations: np.ndarray, total: float | None = None) -> np.ndarray:
+    x = np.empty(len(durations) + 1)
+    x[0] = 0.0
+    np.cumsum(durations, out=x[1:])
+    if total is not None:
+        x[-1] = total
+    return x
+
+
+def limit_factor(pp: PiecewisePoly, limits: ResolvedLimits, orders=(1, 2, 3)) -> float:
+    """Smallest k such that ``pp.scaled(k)`` keeps every axis within the limits of ``orders``.
+
+    Exact: the nu-th derivative's peaks scale as 1/k**nu.
+    """
+    k = 0.0
+    for nu in orders:
+        peak, _ = pp.peaks(nu)
+        k = max(k, float(np.max((peak / limits[nu]) ** (1.0 / nu))))
+    return k
+
+
+def fastest_by_search(build: Callable[[float], PiecewisePoly], limits: ResolvedLimits,
+                      orders=(1, 2, 3)) -> PiecewisePoly:
+    """The fastest ``build(k)`` (segment durations scaled by k) within the limits, by bisection.
+
+    For laws whose shape changes with time scaling (given non-zero boundary velocities): the
+    peaks are no longer a power law in k. Assumes feasibility is monotone in k.
+    """
+    def ratio(k):
+        pp = build(k)
+        return max(float(np.max(pp.peaks(nu)[0] / limits[nu])) for nu in orders), pp
+
+    lo, hi = 0.0, 1.0
+    r, pp = ratio(hi)
+    grow = 0
+    while r > 1.0:
+        lo, hi = hi, hi * 2.0
+        grow += 1
+        if grow > 60:
+            raise InfeasibleError("no duration keeps this motion within the limits: the given "
+                                  "boundary velocities or accelerations exceed them")
+        r, pp = ratio(hi)
+    best = pp
+    for _ in range(60):
+        mid = 0.5 * (lo + hi) if lo > 0 else hi / 2.0
+        r, pp = ratio(mid)
+        if r <= 1.0:
+            hi, best = mid, pp
+        else:
+            lo = mid
+        if lo > 0 and hi - lo <= 1e-13 * hi:
+            break
+    return best

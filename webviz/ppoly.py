@@ -1,0 +1,231 @@
+"""Piecewise polynomials: the exact form every trajectory law in webviz produces.
+
+A ``PiecewisePoly`` holds breakpoints ``x`` (m + 1,) and coefficients ``c`` (m, n + 1, D) in the
+local power basis: on piece i, ``p(t) = sum_k c[i, k] (t - x[i])**k`` for every axis. Values and
+derivatives are evaluated exactly (no finite differences), peaks are found exactly (critical
+points from the eigenvalues of companion matrices), and time scaling is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cache, cached_property
+
+import numpy as np
+
+
+@cache
+def _factors(n: int, nu: int) -> np.ndarray:
+    """k (k-1) ... (k-nu+1) for k = nu..n: the factors d^nu/dt^nu brings down from t^k."""
+    return np.array([math.prod(range(k - nu + 1, k + 1)) for k in range(nu, n + 1)], float)
+
+
+@dataclass(frozen=True, eq=False)
+class PiecewisePoly:
+    x: np.ndarray  # (m + 1,) breakpoints, increasing
+    c: np.ndarray  # (m, n + 1, D) ascending local coefficients
+
+    @property
+    def degree(self) -> int:
+        return self.c.shape[1] - 1
+
+    @property
+    def dim(self) -> int:
+        return self.c.shape[2]
+
+    @property
+    def duration(self) -> float:
+        return float(self.x[-1] - self.x[0])
+
+    def derivative_coefficients(self, nu: int) -> np.ndarray:
+        """Coefficients (m, n + 1 - nu, D) of the nu-th derivative (zeros if nu > n)."""
+        n = self.degree
+        if nu > n:
+            return np.zeros((len(self.c), 1, self.dim))
+        return self.c[:, nu:, :] * _factors(n, nu)[None, :, None]
+
+    @cached_property
+    def _eval_matrix(self) -> np.ndarray:
+        """(m, n + 1, 4 D): powers of tau times this give the value and 3 derivatives at once."""
+        m, n1, D = self.c.shape
+        M = _derivative_maps(n1) @ self.c[:, None]  # (m, 4, n1, D)
+        return M.transpose(0, 2, 1, 3).reshape(m, n1, 4 * D)
+
+    def evaluate(self, t, orders=(0, 1, 2, 3)) -> list[np.ndarray]:
+        """[p^(nu)(t) for nu in orders], each (N, D). t outside [x0, xm] extends the end pieces."""
+        t = np.asarray(t, dtype=float).reshape(-1)
+        m, n1, D = self.c.shape
+        M = self._eval_matrix
+        if m == 1:
+            out = _powers(t - self.x[0], n1).T @ M[0]
+        else:
+            idx = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, m - 1)
+            powers = _powers(t - self.x[idx], n1).T
+            if len(t) > 1 and np.all(idx[1:] >= idx[:-1]):  # sorted: contiguous runs per piece
+                out = np.empty((len(t), 4 * D))
+                bounds = np.searchsorted(idx, np.arange(m + 1), side="left")
+                for i in range(m):
+                    a, b = bounds[i], bounds[i + 1]
+                    if b > a:
+                        out[a:b] = powers[a:b] @ M[i]
+            else:
+                out = np.einsum("nk,nkd->nd", powers, M[idx])
+        out = out.reshape(len(t), 4, D)
+        return [out[:, nu] if nu < 4 else np.zeros((len(t), D)) for nu in orders]
+
+    def __call__(self, t, nu: int = 0) -> np.ndarray:
+        return self.evaluate(t, (nu,))[0]
+
+    def scaled(self, factor: float) -> PiecewisePoly:
+        """The same path traversed ``factor`` times slower: p_new(t) = p(t / factor)."""
+        k = np.arange(self.degree + 1)
+        return PiecewisePoly(self.x * factor, self.c / factor ** k[None, :, None])
+
+    def peaks(self, nu: int) -> tuple[np.ndarray, np.ndarray]:
+        """Exact max |p^(nu)| over the whole domain, per axis, and the time where it occurs."""
+        dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
+        m, _, D = dc.shape
+        h = np.diff(self.x)
+        # candidates: both ends of every piece, and critical points inside
+        cand_tau = [np.zeros((m, D)), np.broadcast_to(h[:, None], (m, D))]
+        crit = self.derivative_coefficients(nu + 1)
+        if crit.shape[1] >= 2:
+            roots = _unit_roots(crit, h)  # (m, D, r) in [0, h], NaN padded
+            cand_tau.extend(np.moveaxis(roots, -1, 0))
+        tau = np.stack(cand_tau)  # (C, m, D)
+        powers = tau[..., None] ** np.arange(dc.shape[1])  # (C, m, D, d+1)
+        values = np.abs(np.einsum("cmdk,mkd->cmd", np.nan_to_num(powers), dc))
+        values = np.where(np.isnan(tau), -np.inf, values)
+        flat = values.reshape(-1, D)
+        best = np.argmax(flat, axis=0)
+        ci, mi = np.unravel_index(best, values.shape[:2])
+        peak = flat[best, np.arange(D)]
+        where = self.x[mi] + tau[ci, mi, np.arange(D)]
+        return peak, where
+
+    def jumps(self, nu: int, *, rest_outside: bool = True, rtol: float = 1e-9) -> np.ndarray:
+        """Times (with axis) where p^(nu) is discontinuous: interior breakpoints and, with
+        ``rest_outside``, the two ends against a motion at rest before and after (nu >= 1).
+        Returns an array of (time, axis, size) rows."""
+        dc = self.derivative_coefficients(nu)
+        h = np.diff(self.x)
+        k = np.arange(dc.shape[1])
+        left = np.einsum("mkd,mk->md", dc, h[:, None] ** k)  # value at the end of each piece
+        right = dc[:, 0, :]  # value at the start of each piece
+        # the size of p^(nu) over the whole axis (a bound: sum |c_k| h^k), to judge a gap by
+        scale = np.einsum("mkd,mk->md", np.abs(dc), h[:, None] ** k).max(axis=0)
+        scale = np.maximum(scale, 1e-300)
+        rows = []
+        if len(h) > 1:
+            gap = np.abs(right[1:] - left[:-1])
+            for i, d in zip(*np.nonzero(gap > rtol * scale)):
+                rows.append((self.x[i + 1], d, gap[i, d]))
+        if rest_outside and nu >= 1:
+            for d in np.nonzero(np.abs(right[0]) > rtol * scale)[0]:
+                rows.append((self.x[0], d, abs(right[0, d])))
+            for d in np.nonzero(np.abs(left[-1]) > rtol * scale)[0]:
+                rows.append((self.x[-1], d, abs(left[-1, d])))
+        rows.sort()
+        return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+@cache
+def _derivative_maps(n1: int) -> np.ndarray:
+    """F (4, n1, n1): F[nu] @ c are the ascending coefficients of the nu-th derivative."""
+    F = np.zeros((4, n1, n1))
+    for nu in range(min(4, n1)):
+        for k in range(n1 - nu):
+            F[nu, k, k + nu] = math.prod(range(k + 1, k + nu + 1))
+    return F
+
+
+def _powers(tau: np.ndarray, n1: int) -> np.ndarray:
+    """(n1, N): tau**0 ... tau**(n1 - 1), row by row (contiguous rows are fastest)."""
+    P = np.empty((n1, len(tau)))
+    P[0] = 1.0
+    if n1 > 1:
+        P[1] = tau
+    for k in range(2, n1):
+        np.multiply(P[k - 1], tau, out=P[k])
+    return P
+
+
+def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Real roots in [0, h_i] of every piece/axis polynomial; coef (m, d + 1, D) ascending.
+
+    Returns (m, D, d) with NaN where there is no root. Works on the polynomial rescaled to
+    [0, 1], drops negligible leading coefficients, and finds roots as eigenvalues of companion
+    matrices, batched by degree.
+    """
+    m, d1, D = coef.shape
+    d = d1 - 1
+    scaled = coef * (h[:, None, None] ** np.arange(d1)[None, :, None])  # on [0, 1]
+    b = np.moveaxis(scaled, 1, -1).reshape(-1, d1)  # (m * D, d + 1)
+    out = np.full((m * D, d), np.nan)
+    size = np.abs(b).max(axis=1)
+    significant = np.abs(b) > 1e-13 * size[:, None]
+    deg = np.where(significant.any(axis=1), d1 - 1 - np.argmax(significant[:, ::-1], axis=1), 0)
+    rows = np.nonzero(deg == 1)[0]
+    if len(rows):  # linear: one root
+        x = -b[rows, 0] / b[rows, 1]
+        out[rows, 0] = np.where((x >= 0) & (x <= 1), x, np.nan)
+    rows = np.nonzero(deg == 2)[0]
+    if len(rows) and d >= 2:  # quadratic: the numerically stable formula
+        a0, a1, a2 = b[rows, 0], b[rows, 1], b[rows, 2]
+        disc = a1 * a1 - 4 * a2 * a0
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        qq = -0.5 * (a1 + np.where(a1 >= 0, sq, -sq))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r1, r2 = qq / a2, np.where(qq != 0, a0 / qq, np.nan)
+        for j, r in enumerate((r1, r2)):
+            out[rows, j] = np.where((disc >= 0) & (r >= 0) & (r <= 1), r, np.nan)
+    for g in range(3, d + 1):
+        rows = np.nonzero(deg == g)[0]
+        if len(rows) == 0:
+            continue
+        a = b[rows, : g + 1]
+        comp = np.zeros((len(rows), g, g))
+        comp[:, 0, :] = -a[:, g - 1::-1] / a[:, g:g + 1]
+        if g > 1:
+            comp[:, np.arange(1, g), np.arange(g - 1)] = 1.0
+        r = np.linalg.eigvals(comp)
+        real = np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r.real))
+        x = np.where(real & (r.real >= -1e-12) & (r.real <= 1 + 1e-12), r.real, np.nan)
+        x = np.clip(x, 0.0, 1.0)
+        # polish with two Newton steps on the original polynomial
+        for _ in range(2):
+            xs = np.nan_to_num(x)
+            pw = xs[..., None] ** np.arange(g + 1)
+            f = np.einsum("rjk,rk->rj", pw, a)
+            da = a[:, 1:] * np.arange(1, g + 1)
+            fp = np.einsum("rjk,rk->rj", pw[..., :g], da)
+            step = np.where(np.abs(fp) > 1e-300, f / np.where(fp == 0, 1, fp), 0.0)
+            x = np.where(np.isnan(x), np.nan, np.clip(xs - step, 0.0, 1.0))
+        out[rows, :g] = x
+    return out.reshape(m, D, d) * h[:, None, None]
+
+
+def merge_axes(parts: list[tuple[np.ndarray, np.ndarray]]) -> PiecewisePoly:
+    """One PiecewisePoly from per-axis (x, c) with different breakpoints (c: (m, n + 1))."""
+    n = max(c.shape[1] for _, c in parts) - 1
+    x_all = np.unique(np.concatenate([x for x, _ in parts]))
+    # drop breakpoints closer than rounding to their neighbour
+    keep = np.concatenate([[True], np.diff(x_all) > 1e-12 * max(1.0, abs(x_all[-1]))])
+    x_all = x_all[keep]
+    x_all[-1] = max(x[-1] for x, _ in parts)
+    m = len(x_all) - 1
+    out = np.zeros((m, n + 1, len(parts)))
+    binom = np.array([[math.comb(i, j) for i in range(n + 1)] for j in range(n + 1)])
+    starts = x_all[:-1]
+    for d, (x, c) in enumerate(parts):
+        c = np.pad(c, ((0, 0), (0, n + 1 - c.shape[1])))
+        src = np.clip(np.searchsorted(x, starts + 1e-15 * max(1.0, x[-1]), side="right") - 1,
+                      0, len(c) - 1)
+        delta = starts - x[src]  # shift from the source piece's origin
+        powers = delta[:, None] ** np.arange(n + 1)  # (m, n + 1)
+        # Taylor shift: c'_j = sum_i C(i, j) c_i delta^(i - j)
+        for j in range(n + 1):
+            i = np.arange(j, n + 1)
+            out[:, j, d] = np.sum(binom[j, i] * c[src][:, i] * powers[:, i - j], axis=1)
+    return PiecewisePoly(x_all, out)
