@@ -9,7 +9,9 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CORE = ["webviz", "webviz.arm", "webviz.kinematics", "webviz.errors", "webviz.bench"]
+CORE = ["webviz", "webviz.arm", "webviz.kinematics", "webviz.errors", "webviz.bench",
+        "webviz.planning", "webviz.laws", "webviz.metrics", "webviz.files", "webviz.jets",
+        "webviz.ppoly", "webviz.trajectory", "webviz.limits"]
 
 
 def run(*args, **kwargs):
@@ -29,7 +31,7 @@ def test_core_imports_without_viser():
 def test_help_lists_the_subcommands():
     out = run("-m", "webviz", "--help")
     assert out.returncode == 0
-    assert "bench" in out.stdout
+    assert "bench" in out.stdout and "plan" in out.stdout
 
 
 def test_unknown_bench_section_is_one_line_and_nonzero():
@@ -39,7 +41,8 @@ def test_unknown_bench_section_is_one_line_and_nonzero():
     assert "Traceback" not in out.stderr
 
 
-def test_readme_python_examples_run():
+def test_readme_python_examples_run(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the examples write files
     text = (ROOT / "README.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, re.S)
     assert blocks

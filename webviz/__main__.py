@@ -9,12 +9,19 @@ import sys
 from .errors import WebvizError
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line (the --help text has the details)."""
+
+    def error(self, message):
+        self.exit(2, f"webviz: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m webviz",
         description="webviz: a browser lab for robot-arm trajectories.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     p = sub.add_parser("plan", help="plan a trajectory from a waypoint file, write CSV + JSON",
                        description="Plan a trajectory and write it as CSV with a JSON sidecar. "
                        "Units: SI and radians.")

@@ -70,7 +70,112 @@ def bench_kinematics(quick: bool = False) -> dict:
     return {"cases": {**batched, "ik_numeric, one reachable pose": numeric}}
 
 
-SECTIONS = {"kinematics": bench_kinematics}
+# ----------------------------------------------------------------------------- laws
+
+#: The seed's generators, 5 joints, 1000 samples (../shared/notes/references.md), in seconds.
+SEED_1000 = {"quintic": 14.6e-3, "septic": 26.6e-3, "trapezoid": 2.5e-3, "spline": 53.5e-3}
+SEED_50 = {"quintic": 0.75e-3, "septic": 1.4e-3, "trapezoid": 0.15e-3}
+BENCH_QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])  # the seed's joint-space benchmark
+BENCH_QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
+
+
+def _plain_polynomial(basis):
+    """A plain vectorised numpy rest-to-rest polynomial from its basis (ascending in s)."""
+    b = np.asarray(basis, dtype=float)
+    derivs = [b]
+    for _ in range(3):
+        d = derivs[-1]
+        derivs.append(d[1:] * np.arange(1, len(d)))
+
+    def run(q0, q1, T, n):
+        t = np.linspace(0.0, T, n)
+        s = t / T
+        dq = q1 - q0
+        out = []
+        for k, c in enumerate(derivs):
+            poly = np.polynomial.polynomial.polyval(s, c) / T**k
+            out.append(np.outer(poly, dq) + (q0 if k == 0 else 0.0))
+        return out
+
+    return run
+
+
+def _plain_linear(q0, q1, T, n):
+    t = np.linspace(0.0, T, n)
+    dq = q1 - q0
+    pos = q0 + np.outer(t / T, dq)
+    vel = np.broadcast_to(dq / T, pos.shape).copy()
+    return pos, vel, np.zeros_like(pos), np.zeros_like(pos)
+
+
+def _plain_trapezoid(q0, q1, T, n, acc=10.0):
+    t = np.linspace(0.0, T, n)[:, None]
+    dq = q1 - q0
+    d, s = np.abs(dq), np.sign(dq)
+    vc = 0.5 * (acc * T - np.sqrt(np.maximum((acc * T) ** 2 - 4 * acc * d, 0.0)))
+    tb = vc / acc
+    up, down = t < tb, t > T - tb
+    pos = np.where(up, q0 + s * 0.5 * acc * t**2,
+                   np.where(down, q1 - s * 0.5 * acc * (T - t) ** 2,
+                            q0 + s * (0.5 * acc * tb**2 + vc * (t - tb))))
+    vel = np.where(up, s * acc * t, np.where(down, s * acc * (T - t), s * vc))
+    accel = np.where(up, s * acc, np.where(down, -s * acc, 0.0))
+    return pos, vel, accel, np.zeros_like(pos)
+
+
+def _plain_spline(q0, q1, T, n):
+    from scipy.interpolate import CubicSpline
+
+    t = np.linspace(0.0, T, n)
+    cs = CubicSpline([0.0, T], np.stack([q0, q1]), bc_type="clamped")
+    return [cs(t, k) for k in range(4)]
+
+
+PLAIN = {
+    "linear": _plain_linear,
+    "cubic": _plain_polynomial([0, 0, 3, -2]),
+    "quintic": _plain_polynomial([0, 0, 0, 10, -15, 6]),
+    "septic": _plain_polynomial([0, 0, 0, 0, 35, -84, 70, -20]),
+    "trapezoid": _plain_trapezoid,
+    "spline": _plain_spline,
+}
+
+
+def bench_laws(quick: bool = False) -> dict:
+    from .laws import METHODS
+    from .planning import plan
+
+    q0, q1, T = BENCH_QA, BENCH_QB, 1.0
+    rounds = 20 if quick else 200
+    cases, rows = {}, []
+    for n in (50, 1000):
+        group = {}
+        for method in METHODS:
+            group[f"{method}, {n} samples"] = (
+                lambda m=method, n=n: plan(m, [q0, q1], duration=T, samples=n))
+            if method in PLAIN:
+                group[f"plain numpy {method}, {n} samples"] = (
+                    lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
+        timed = time_interleaved(group, rounds)
+        cases.update(timed)
+        for method in METHODS:
+            ours = timed[f"{method}, {n} samples"]["median"]
+            row = {"method": method, "samples": n, "webviz": ours}
+            if method in PLAIN:
+                row["plain"] = timed[f"plain numpy {method}, {n} samples"]["median"]
+                row["ratio_to_plain"] = ours / row["plain"]
+            seed = (SEED_1000 if n == 1000 else SEED_50).get(method)
+            if seed:
+                row["seed"] = seed
+                row["speedup_vs_seed"] = seed / ours
+            rows.append(row)
+    big = time_interleaved({"quintic, 1,000,000 samples": lambda: plan(
+        "quintic", [q0, q1], duration=T, samples=1_000_000)}, 2 if quick else 5, warmup=1)
+    cases.update(big)
+    return {"cases": cases, "comparison": rows}
+
+
+SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws}
 
 
 def machine() -> dict:
@@ -111,4 +216,14 @@ def format_table(result: dict) -> str:
                          f"median {s['median_iterations']:.0f} iterations")
             lines.append(f"  {name:<{width}}  {_ms(s['median'])}  ({_ms(s['p10']).strip()} - "
                          f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}")
+        if "comparison" in data:
+            lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
+                         "the law, and vs the seed's figures")
+            for row in data["comparison"]:
+                plain = (f"{row['ratio_to_plain']:5.2f}x plain" if "ratio_to_plain" in row
+                         else " " * 11)
+                seed = (f"{row['speedup_vs_seed']:7.1f}x faster than the seed"
+                        if "speedup_vs_seed" in row else "")
+                lines.append(f"    {row['method']:<10} {row['samples']:>5} samples  "
+                             f"{_ms(row['webviz'])} ms  {plain}  {seed}")
     return "\n".join(lines)

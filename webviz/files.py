@@ -64,13 +64,13 @@ def csv_bytes(traj: Trajectory) -> bytes:
 def sidecar(traj: Trajectory) -> dict:
     from . import __version__
 
-    options = {k: v for k, v in traj.options.items() if v is not None}
+    options = {k: v for k, v in traj.options.items() if v is not None and k != "duration"}
     arguments = {
         "method": traj.method,
         "waypoints": traj.waypoints.tolist(),
         "kind": "position" if traj.space == "task" else "joint",
         "space": traj.space,
-        "duration": traj.duration,
+        "duration": traj.options.get("duration"),  # None: as fast as the limits allow
         "samples": traj.samples,
         "limits": traj.limits.as_dict(),
         "via": traj.via,

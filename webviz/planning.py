@@ -18,8 +18,9 @@ Spaces and waypoint kinds:
 
 Orientation: a 5-DOF arm's tool is stated by an approach pitch and a roll (see
 ``webviz.ToolTarget``). Tool-position waypoints are reached with one constant ``pitch`` and
-``roll`` (in task space, held along the whole path; default roll 0, and for joint waypoints in
-task space the first waypoint's pitch and roll). ``pitch=None`` chooses it: among pitches
+``roll`` (in task space, held along the whole path; default roll 0; for joint waypoints in
+task space the first waypoint's roll, and its pitch when that reaches every waypoint).
+``pitch=None`` chooses it: among pitches
 every 5 degrees, those that reach every waypoint, best first by the worst waypoint's margin
 (distance from the stretched/folded elbow and from the joint limits); in task space the first
 whose whole path is reachable.
@@ -162,8 +163,10 @@ def _unreachable_point(arm: Arm, k: int, p: np.ndarray) -> UnreachableError:
     return UnreachableError(f"{where} is unreachable with any tool pitch within the joint limits")
 
 
-def pitch_candidates(arm: Arm, points: np.ndarray, pitch: float | None, roll: float) -> list:
-    """Pitches to try for tool-position waypoints, best first (see the module docstring)."""
+def pitch_candidates(arm: Arm, points: np.ndarray, pitch: float | None, roll: float,
+                     prefer: float | None = None) -> list:
+    """Pitches to try for tool-position waypoints, best first (see the module docstring);
+    ``prefer`` goes first when it reaches every waypoint."""
     if pitch is not None:
         S = ik(arm, tool_pose(points, pitch, roll))
         ok = ~np.isnan(S[..., 0])
@@ -188,8 +191,12 @@ def pitch_candidates(arm: Arm, points: np.ndarray, pitch: float | None, roll: fl
         raise UnreachableError("every waypoint is reachable, but no single tool pitch reaches "
                                "them all; give pitch= explicitly or move a waypoint")
     worst = score.min(axis=1)
-    order = [i for i in np.argsort(-worst, kind="stable") if good[i]]
-    return [float(grid[i]) for i in order]
+    order = [float(grid[i]) for i in np.argsort(-worst, kind="stable") if good[i]]
+    if prefer is not None:
+        S = ik(arm, tool_pose(points, prefer, roll))
+        if (~np.isnan(S[..., 0])).any(axis=-1).all():
+            order.insert(0, prefer)
+    return order
 
 
 def _joint_waypoints(arm: Arm, points: np.ndarray, pitch, roll, q_ref) -> tuple[np.ndarray, float]:
@@ -310,7 +317,7 @@ def plan(
         if q_start.shape != (arm.dof,):
             raise InvalidInputError(f"q_start must have shape ({arm.dof},)")
 
-    options = {"bc": bc, "knots": knots}
+    options = {"bc": bc, "knots": knots, "duration": duration}
     if space == "joint":
         roll = 0.0 if roll is None else roll
         if kind == "position":
@@ -323,13 +330,14 @@ def plan(
             q_ref = W[0] if q_start is None else q_start
             points = fk(arm, W)[:, :3, 3]
             first = tool_target(fk(arm, W[0]))  # by default, keep the first pose's attitude
-            pitch = float(first.pitch) if pitch is None else pitch
+            prefer = float(first.pitch)
             roll = float(first.roll) if roll is None else roll
         else:
             q_ref = np.zeros(arm.dof) if q_start is None else q_start
             points = W
             roll = 0.0 if roll is None else roll
-        pitches = pitch_candidates(arm, points, pitch, roll)
+            prefer = None
+        pitches = pitch_candidates(arm, points, pitch, roll, prefer)
         W = points
         axis_names = TASK_AXES
     _check_segments(W)

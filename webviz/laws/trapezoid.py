@@ -32,7 +32,8 @@ def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
     q = spec.waypoints
     vel, acc = spec.limits.vel, spec.limits.acc
     dq = q[1:] - q[:-1]
-    T_min = min_times(dq, vel, acc).max(axis=1)
+    T_axis = min_times(dq, vel, acc)
+    T_min = T_axis.max(axis=1)
     if spec.duration is None:
         T = T_min
     else:
@@ -51,7 +52,10 @@ def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
     sign = np.sign(dq)
     Ts = T[:, None]
     vc = 0.5 * (acc * Ts - np.sqrt(np.maximum((acc * Ts) ** 2 - 4.0 * acc * d, 0.0)))
-    vc = np.minimum(vc, vel)
+    # an axis that sets the segment's time runs its own fastest profile; the formula above is
+    # ill-conditioned there (a square root of rounding noise at the triangle)
+    own = np.where(d >= vel**2 / acc, vel, np.sqrt(acc * d))
+    vc = np.where(T_axis >= Ts * (1 - 1e-12), own, np.minimum(vc, vel))
     tb = vc / acc
 
     # every phase change of every axis is a breakpoint of the whole law

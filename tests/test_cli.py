@@ -1,0 +1,81 @@
+"""python -m webviz plan: one line out, or one line of error and no files."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SEED = ROOT.parent / "shared" / "seed" / "waypoints.yml"
+GOOD = "points: [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]\n"
+
+
+def webviz(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "webviz", *args], capture_output=True,
+                          text=True, cwd=cwd)
+
+
+def test_plan_writes_csv_and_sidecar_and_prints_one_line(tmp_path):
+    (tmp_path / "w.yml").write_text(GOOD)
+    out = webviz("plan", "--method", "quintic", "--waypoints", "w.yml", "--space", "task",
+                 "--samples", "50", "--out", "traj.csv", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("\n") == 1
+    assert "duration" in out.stdout and "x " in out.stdout and "%" in out.stdout
+    assert (tmp_path / "traj.csv").exists() and (tmp_path / "traj.json").exists()
+    assert len((tmp_path / "traj.csv").read_text().splitlines()) == 51
+
+
+def test_limits_and_duration_flags(tmp_path):
+    (tmp_path / "w.yml").write_text(GOOD)
+    out = webviz("plan", "--method", "trapezoid", "--waypoints", "w.yml", "--vmax", "1,2,3,4,5",
+                 "--amax", "4", "--duration", "5", "--out", "a.csv", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert "duration 5 s" in out.stdout
+
+
+BAD = [
+    (["--waypoints", "missing.yml"], "missing.yml does not exist"),
+    (["--waypoints", "broken.yml"], "not valid YAML"),
+    (["--waypoints", "four.yml"], "position waypoints need 3 columns, got 4"),
+    (["--space", "cartesian"], "invalid choice: 'cartesian'"),
+    (["--waypoints", "nan.yml"], "is nan, not a number"),
+    (["--waypoints", "one.yml"], "need at least 2 waypoints"),
+    (["--waypoints", "dup.yml"], r"waypoints\[1\] repeats waypoints\[0\]"),
+    (["--samples", "1"], "samples = 1 must be >= 2"),
+    (["--samples", "999999999"], "too many"),
+    (["--duration", "0"], "duration = 0.0 must be > 0"),
+    (["--duration", "-2"], "duration = -2.0 must be > 0"),
+    (["--vmax", "-1"], r"vmax\[0\] = -1.0 must be > 0"),
+    (["--amax", "0,1,1,1,1"], r"amax\[0\] = 0.0 must be > 0"),
+    (["--jmax", "abc"], "not a number"),
+    (["--method", "octic"], "unknown method 'octic'"),
+    (["--waypoints", "seed.yml"], r"waypoints\[3\] = \(0.05, -0.25, 0.45\) m is out of reach"),
+    (["--method", "trapezoid", "--duration", "0.01"], "too short for trapezoid"),
+]
+
+
+@pytest.mark.parametrize("extra, message", BAD, ids=[m for _, m in BAD])
+def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, extra, message):
+    import re
+
+    files = {"w.yml": GOOD, "broken.yml": "points: [[0, 0", "four.yml":
+             "points: [[0, 0, 0, 0], [1, 1, 1, 1]]", "nan.yml": "points: [[0, 0, .nan], [1, 1, 1]]",
+             "one.yml": "points: [[0.1, 0, 0.3]]",
+             "dup.yml": "points: [[0.15, 0.15, 0.35], [0.15, 0.15, 0.35]]",
+             "seed.yml": SEED.read_text()}
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    before = set(tmp_path.iterdir())
+    args = {"--method": "quintic", "--waypoints": "w.yml", "--out": "traj.csv"}
+    flags = list(extra)
+    for i in range(0, len(flags), 2):
+        args[flags[i]] = flags[i + 1]
+    argv = [x for kv in args.items() for x in kv]
+    out = webviz("plan", *argv, cwd=tmp_path)
+    assert out.returncode != 0
+    assert "Traceback" not in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+    assert re.search(message, out.stderr), out.stderr
+    assert set(tmp_path.iterdir()) == before  # no file written, not even a temporary one
