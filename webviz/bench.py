@@ -146,13 +146,14 @@ def bench_laws(quick: bool = False) -> dict:
     from .planning import plan
 
     q0, q1, T = BENCH_QA, BENCH_QB, 1.0
+    W = np.stack([q0, q1])
     rounds = 20 if quick else 200
     cases, rows = {}, []
     for n in (50, 1000):
         group = {}
         for method in METHODS:
             group[f"{method}, {n} samples"] = (
-                lambda m=method, n=n: plan(m, [q0, q1], duration=T, samples=n))
+                lambda m=method, n=n: plan(m, W, duration=T, samples=n))
             if method in PLAIN:
                 group[f"plain numpy {method}, {n} samples"] = (
                     lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
@@ -170,7 +171,7 @@ def bench_laws(quick: bool = False) -> dict:
                 row["speedup_vs_seed"] = seed / ours
             rows.append(row)
     big = time_interleaved({"quintic, 1,000,000 samples": lambda: plan(
-        "quintic", [q0, q1], duration=T, samples=1_000_000)}, 2 if quick else 5, warmup=1)
+        "quintic", W, duration=T, samples=1_000_000)}, 2 if quick else 5, warmup=1)
     cases.update(big)
     return {"cases": cases, "comparison": rows}
 

@@ -17,7 +17,8 @@ TASK_AXES = ("x", "y", "z")
 
 def frozen(a) -> np.ndarray:
     """A read-only float array (a copy only when needed)."""
-    a = np.asarray(a, dtype=float)
+    if type(a) is not np.ndarray or a.dtype != np.float64:
+        a = np.asarray(a, dtype=float)
     if a.flags.writeable:
         a.setflags(write=False)
     return a
