@@ -1,4 +1,6 @@
-"""The laws harness: every method x D in {1, 3, 5} x seeded random waypoints.
+"""The laws harness: every segment law x D in {1, 3, 5} x seeded random waypoints.
+
+(``optimal`` has its own oracle tests in test_optimal.py: its cost per case is higher.)
 
 Each case checks exact endpoints and waypoint passes, boundary derivatives, the continuity
 class at every breakpoint and the limits on a grid ten times denser than the output; every
@@ -19,14 +21,16 @@ from webviz.laws import LAWS, LawInput
 from webviz.limits import Limits
 
 SOAK = int(os.environ.get("WEBVIZ_SOAK", "1"))
-CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "spline")
-CASES_PER_GROUP = int(os.environ.get("WEBVIZ_CASES", "5600"))  # x 6 x 3 = 100,800
+CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "scurve", "spline")
+CASES_PER_GROUP = int(os.environ.get("WEBVIZ_CASES", "4800"))  # x 7 x 3 = 100,800
 DENSE_CASES = 200  # per group, output grid of 200 samples (a dense grid of 2000)
 
-CONTINUITY = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "spline": 2}
-REST_ORDERS = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "spline": 1}
-LIMITED = {"linear": (1,), "trapezoid": (1, 2), "cubic": (1, 2, 3), "quintic": (1, 2, 3),
-           "septic": (1, 2, 3), "spline": (1, 2, 3)}
+CONTINUITY = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "scurve": 2,
+              "spline": 2}
+REST_ORDERS = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "scurve": 2,
+               "spline": 1}
+LIMITED = {"linear": (1,), "trapezoid": (1, 2), "scurve": (1, 2, 3), "cubic": (1, 2, 3),
+           "quintic": (1, 2, 3), "septic": (1, 2, 3), "spline": (1, 2, 3)}
 
 
 def random_case(rng, method, D):
@@ -51,14 +55,14 @@ def random_case(rng, method, D):
                    "knots": "chord" if rng.random() < 0.7 else "uniform"}
     duration = None
     if rng.random() < 0.35:
-        fastest, _ = law.build(LawInput(W, None, resolved, via, {}, options))
+        fastest, _, _ = law.build(LawInput(W, None, resolved, via, {}, options))
         duration = float(fastest.duration * rng.uniform(1.0, 3.0))
     return LawInput(W, duration, resolved, via, {}, options)
 
 
 def check_case(method, spec, samples, seed, full=True):
     law = LAWS[method]
-    pp, times = law.build(spec)
+    pp, times, _ = law.build(spec)
     W, T = spec.waypoints, pp.duration
     K = len(W)
     where = f"{method} seed={seed} D={W.shape[1]} K={K} via={spec.via} {spec.options}"
@@ -114,7 +118,7 @@ def check_case(method, spec, samples, seed, full=True):
             assert np.abs(fd - exact[nu]).max() <= tol, (where, nu)
     # time reversal: the reversed waypoints give the same motion backwards
     rev = LawInput(W[::-1].copy(), spec.duration, spec.limits, spec.via, {}, spec.options)
-    pr, _ = law.build(rev)
+    pr, _, _ = law.build(rev)
     assert abs(pr.duration - T) <= 1e-9 * T, where
     back = pr.evaluate(T - dense)
     off = np.min(np.abs(dense[:, None] - pp.x[None, :]), axis=1) > 1e-9 * T
@@ -138,7 +142,7 @@ def test_laws_harness(method, D):
 def test_trapezoid_refuses_a_duration_below_its_minimum():
     W = np.array([[0.0, 0.0], [1.0, -2.0]])
     lim = Limits(vel=1.0, acc=1.0).resolve(2, {"jerk": 1.0})
-    pp, _ = LAWS["trapezoid"].build(LawInput(W, None, lim, "stop"))
+    pp, _, _ = LAWS["trapezoid"].build(LawInput(W, None, lim, "stop"))
     assert pp.duration == pytest.approx(3.0)  # D/v + v/a for the 2 rad axis
     with pytest.raises(InfeasibleError, match="minimum is 3 s"):
         LAWS["trapezoid"].build(LawInput(W, 2.9, lim, "stop"))

@@ -13,6 +13,7 @@ from webviz.kinematics import fk
 DATA = Path(__file__).parent / "data"
 SEED = Path(__file__).resolve().parents[2] / "shared" / "seed" / "waypoints.yml"
 CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "spline")
+ALL = CLASSIC + ("scurve", "optimal")
 QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])  # the seed's joint-space benchmark
 QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
 
@@ -118,10 +119,10 @@ def test_boundary_velocities_can_be_given():
         webviz.plan("cubic", [QA, QB], a0=1.0)
 
 
-@pytest.mark.parametrize("method", CLASSIC)
+@pytest.mark.parametrize("method", ALL)
 def test_task_space_joints_follow_the_tool_exactly(method):
     W = [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]
-    via = "pass" if method == "spline" else "stop"
+    via = "pass" if method in ("spline", "optimal") else "stop"
     traj = webviz.plan(method, W, space="task", samples=2001, via=via)
     assert traj.axis_names == ("x", "y", "z") and traj.q.shape == (2001, 5)
     T = fk(traj.arm, traj.q)
@@ -136,9 +137,12 @@ def test_task_space_joints_follow_the_tool_exactly(method):
     # away from the law's breakpoints, where a derivative may jump
     smooth = np.min(np.abs(traj.t[1:-1, None] - traj.law.x[None]), axis=1) > 2 * dt
     tol = dt**2 * np.abs(traj.q_jerk).max() / 3 + 1e-9  # central difference: dt^2 / 6 * jerk
+    if method == "optimal":  # a breakpoint every few samples; the acceleration jumps at each
+        smooth[:] = True
+        tol = dt * np.abs(traj.q_acc).max()
     assert np.abs(mid - traj.q_vel[1:-1])[smooth].max() < tol
     acc = (traj.q_vel[2:] - traj.q_vel[:-2]) / (2 * dt)
-    if method != "linear":
+    if method not in ("linear", "optimal"):
         assert np.abs(acc - traj.q_acc[1:-1])[smooth].max() < 1e-3 * np.abs(traj.q_acc).max()
 
 
@@ -178,9 +182,9 @@ NASTY = yaml.safe_load((DATA / "nasty_cases.yaml").read_text())
 
 
 @pytest.mark.parametrize("case", NASTY, ids=[c["name"] for c in NASTY])
-@pytest.mark.parametrize("method", CLASSIC)
+@pytest.mark.parametrize("method", ALL)
 def test_nasty_cases(case, method):
-    via = "pass" if method == "spline" else "stop"
+    via = "pass" if method in ("spline", "optimal") else "stop"
     kwargs = dict(space=case["space"], via=via, samples=400)
     if "error" in case:
         with pytest.raises(webviz.WebvizError, match=case["error"]):
@@ -193,7 +197,7 @@ def test_nasty_cases(case, method):
     assert np.abs(traj.pos[[0, -1]] - W[[0, -1]]).max() <= 1e-9
     m = webviz.metrics(traj)
     for v in m.violations:
-        assert v.impulsive, v.describe()
+        assert v.impulsive or (method == "optimal" and v.quantity == "jerk"), v.describe()
 
 
 @pytest.mark.parametrize("kwargs, message", [

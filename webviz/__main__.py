@@ -39,6 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jmax", type=_floats, metavar="J", help="jerk limit")
     p.add_argument("--via", choices=("stop", "pass"), help="at interior waypoints "
                    "(default: the method's own)")
+    p.add_argument("--grid", type=int, metavar="N",
+                   help="optimal: grid intervals along the path (default 1000)")
     p.add_argument("--pitch", type=float, metavar="RAD",
                    help="tool approach pitch for position waypoints (default: chosen)")
     p.add_argument("--out", required=True, metavar="traj.csv",
@@ -75,7 +77,7 @@ def _plan(args) -> int:
     waypoints, kind = read_waypoints(args.waypoints)
     traj = plan(args.method, waypoints, kind=kind, space=args.space, duration=args.duration,
                 samples=args.samples, limits=Limits(args.vmax, args.amax, args.jmax),
-                via=args.via, pitch=args.pitch)
+                via=args.via, pitch=args.pitch, grid=args.grid)
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)
     print(f"{traj.method}, {traj.space} space: {m.summary()} -> {csv_path}, {json_path}")

@@ -176,7 +176,83 @@ def bench_laws(quick: bool = False) -> dict:
     return {"cases": cases, "comparison": rows}
 
 
-SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws}
+# ----------------------------------------------------------------------------- scurve, optimal
+
+
+def _ruckig_case(q0, q1, v, a, j, n):
+    import ruckig
+
+    dofs = len(q0)
+
+    def run():
+        otg = ruckig.Ruckig(dofs)
+        inp = ruckig.InputParameter(dofs)
+        inp.current_position, inp.target_position = list(q0), list(q1)
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = list(v), list(a), list(j)
+        traj = ruckig.Trajectory(dofs)
+        otg.calculate(inp, traj)
+        for t in np.linspace(0.0, traj.duration, n):
+            traj.at_time(t)
+    return run
+
+
+def _toppra_case(W, v, a, grid):
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
+    vlim, alim = np.stack([-v, v], axis=1), np.stack([-a, a], axis=1)
+
+    def run():
+        path = toppra.SplineInterpolator(s, W, bc_type="clamped")
+        cons = [constraint.JointVelocityConstraint(vlim),
+                constraint.JointAccelerationConstraint(alim)]
+        inst = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, s[-1], grid + 1),
+                           parametrizer="ParametrizeConstAccel")
+        return inst.compute_trajectory()
+    return run
+
+
+def bench_oracles(quick: bool = False) -> dict:
+    """scurve vs ruckig and optimal vs toppra, in the same run (both optional packages)."""
+    import logging
+
+    from .laws import LAWS, LawInput
+    from .limits import Limits
+    from .planning import plan
+
+    cases, notes = {}, []
+    W2 = np.stack([BENCH_QA, BENCH_QB])
+    v, a, j = np.full(5, 2 * np.pi), np.full(5, 10.0), np.full(5, 100.0)
+    rounds = 10 if quick else 100
+    group = {"scurve, 5 axes: plan + 1000 samples": lambda: plan("scurve", W2, samples=1000)}
+    try:
+        group["ruckig, 5 axes: calculate + 1000 at_time"] = _ruckig_case(
+            BENCH_QA, BENCH_QB, v, a, j, 1000)
+    except ImportError:
+        notes.append("ruckig is not installed (pip install ruckig): no comparison")
+    cases.update(time_interleaved(group, rounds))
+
+    rng = np.random.default_rng(0)
+    W5 = rng.uniform(-1.0, 1.0, (5, 5))
+    lim = Limits(tuple(v / 3), tuple(a / 2), 1e9).resolve(5, {})
+    logging.getLogger("toppra").setLevel(logging.ERROR)
+    for grid in (100, 1000):
+        spec = LawInput(W5, None, lim, "pass", {}, {"grid": grid})
+        group = {f"optimal, 5 waypoints x 5 axes, grid {grid}": (
+            lambda spec=spec: LAWS["optimal"].build(spec))}
+        try:
+            group[f"toppra (ParametrizeConstAccel), grid {grid}"] = _toppra_case(
+                W5, lim.vel, lim.acc, grid)
+        except ImportError:
+            if grid == 100:
+                notes.append("toppra is not installed (pip install toppra): no comparison")
+        cases.update(time_interleaved(group, max(3, rounds // (10 if grid == 1000 else 2))))
+    return {"cases": cases, "notes": notes}
+
+
+SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "oracles": bench_oracles}
 
 
 def machine() -> dict:
@@ -217,6 +293,8 @@ def format_table(result: dict) -> str:
                          f"median {s['median_iterations']:.0f} iterations")
             lines.append(f"  {name:<{width}}  {_ms(s['median'])}  ({_ms(s['p10']).strip()} - "
                          f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}")
+        for note in data.get("notes", ()):
+            lines.append(f"  note: {note}")
         if "comparison" in data:
             lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
                          "the law, and vs the seed's figures")

@@ -74,7 +74,7 @@ def sidecar(traj: Trajectory) -> dict:
         "samples": traj.samples,
         "limits": traj.limits.as_dict(),
         "via": traj.via,
-        **{k: options[k] for k in ("pitch", "roll", "bc", "knots") if k in options},
+        **{k: options[k] for k in ("pitch", "roll", "bc", "knots", "grid") if k in options},
     }
     if traj.space == "task":
         arguments["q_start"] = traj.q[0].tolist()

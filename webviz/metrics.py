@@ -85,6 +85,9 @@ def metrics(traj: Trajectory) -> Metrics:
         if law is not None:
             value, when = law.peaks(order)
             jumps = law.jumps(order - 1)
+            if order >= 2 and len(jumps):  # a jump below 1e-9 of the lower order's limit is noise
+                floor = 1e-9 * traj.limits[order - 1][jumps[:, 1].astype(int)]
+                jumps = jumps[jumps[:, 2] > floor]
         else:  # read from a file: the samples are all there is
             data = (traj.vel, traj.acc, traj.jerk)[order - 1]
             i = np.abs(data).argmax(axis=0)

@@ -280,6 +280,7 @@ def plan(
     q_start=None,
     bc: str = "clamped",
     knots: str = "chord",
+    grid: int | None = None,
     v0=None, v1=None, a0=None, a1=None, j0=None, j1=None,
 ) -> Trajectory:
     """Plan a trajectory through ``waypoints`` (K, D), K >= 2, with the law named ``method``.
@@ -290,8 +291,8 @@ def plan(
     dict with vel / acc / jerk), defaults per space (``webviz.limits``). ``kind``: 'joint' or
     'position', inferred from the number of columns. ``via``: 'stop' or 'pass' at interior
     waypoints (default: the law's first). ``v0`` ... ``j1``: boundary derivatives, where the
-    law takes them. ``bc`` and ``knots``: spline options. See the module docstring for spaces,
-    IK branches and the tool pitch.
+    law takes them. ``bc`` and ``knots``: spline options; ``grid``: optimal's grid intervals.
+    See the module docstring for spaces, IK branches and the tool pitch.
     """
     law = get_law(method)
     samples = _samples(samples)
@@ -318,6 +319,8 @@ def plan(
             raise InvalidInputError(f"q_start must have shape ({arm.dof},)")
 
     options = {"bc": bc, "knots": knots, "duration": duration}
+    if grid is not None:
+        options["grid"] = grid
     if space == "joint":
         roll = 0.0 if roll is None else roll
         if kind == "position":
@@ -349,7 +352,7 @@ def plan(
         given = {"v0": v0, "v1": v1, "a0": a0, "a1": a1, "j0": j0, "j1": j1}
         boundary = _boundary(law, given, dim)
 
-    pp, times = law.build(LawInput(W, duration, resolved, via, boundary, options))
+    pp, times, info = law.build(LawInput(W, duration, resolved, via, boundary, options))
     total = float(pp.x[-1]) if duration is None else duration
     t = np.arange(samples) * (total / (samples - 1))
     t[-1] = total
@@ -366,4 +369,6 @@ def plan(
         limits=resolved, waypoints=frozen(W), via=via, waypoint_times=frozen(times),
         joint_names=arm.joint_names, q=frozen(q), q_vel=frozen(qd), q_acc=frozen(qdd),
         q_jerk=frozen(qddd), options=options, law=pp, arm=arm,
+        limiting=tuple((t0, t1, what, axis_names[k]) for t0, t1, what, k in
+                       info.get("active", ())),
     )

@@ -62,7 +62,7 @@ class PiecewisePoly:
         else:
             idx = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, m - 1)
             powers = _powers(t - self.x[idx], n1).T
-            if len(t) > 1 and np.all(idx[1:] >= idx[:-1]):  # sorted: contiguous runs per piece
+            if m <= 12 and len(t) > 1 and np.all(idx[1:] >= idx[:-1]):  # sorted: runs per piece
                 out = np.empty((len(t), 4 * D))
                 bounds = np.searchsorted(idx, np.arange(m + 1), side="left")
                 for i in range(m):
@@ -104,6 +104,28 @@ class PiecewisePoly:
         where = self.x[mi] + tau[ci, mi, np.arange(D)]
         return peak, where
 
+    def peak_ratio(self, nu: int, limit: np.ndarray) -> float:
+        """max over axes of (exact max |p^(nu)|) / limit, but cheaper than ``peaks``.
+
+        A piece's Bernstein coefficients bound the polynomial on it (convex hull property):
+        pieces whose bound is within the limit need no root finding. The result is exact
+        whenever it is above 1, and an upper bound never above 1 otherwise.
+        """
+        dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
+        m, d1, D = dc.shape
+        h = np.diff(self.x)
+        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])  # on [0, 1]
+        bern = np.abs(np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)).max(axis=1)
+        ratio = bern / limit  # (m, D), >= the true ratio on each piece
+        over = ratio > 1.0
+        if not over.any():
+            return float(ratio.max())
+        pieces = np.nonzero(over.any(axis=1))[0]
+        sub = PiecewisePoly(np.concatenate([[0.0], np.cumsum(h[pieces])]), self.c[pieces])
+        # pieces laid end to end: the peaks of the whole subset are the peaks of those pieces
+        peak, _ = sub.peaks(nu)
+        return float(max(np.max(peak / limit), ratio[~over].max(initial=0.0)))
+
     def jumps(self, nu: int, *, rest_outside: bool = True, rtol: float = 1e-9) -> np.ndarray:
         """Times (with axis) where p^(nu) is discontinuous: interior breakpoints and, with
         ``rest_outside``, the two ends against a motion at rest before and after (nu >= 1).
@@ -128,6 +150,16 @@ class PiecewisePoly:
                 rows.append((self.x[-1], d, abs(left[-1, d])))
         rows.sort()
         return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+@cache
+def _bernstein(n: int) -> np.ndarray:
+    """M (n + 1, n + 1): power coefficients a on [0, 1] -> Bernstein coefficients a @ M."""
+    M = np.zeros((n + 1, n + 1))
+    for i in range(n + 1):
+        for k in range(i, n + 1):
+            M[i, k] = math.comb(k, i) / math.comb(n, i)
+    return M
 
 
 @cache

@@ -58,6 +58,7 @@ class Trajectory:
     q_acc: np.ndarray
     q_jerk: np.ndarray
     options: dict = field(default_factory=dict)
+    limiting: tuple = ()  # (t0, t1, "vel" or "acc", axis name): what is tight, when (optimal)
     law: PiecewisePoly | None = field(default=None, repr=False)
     arm: Arm | None = field(default=None, repr=False)
     tool_positions: np.ndarray | None = field(default=None, repr=False)

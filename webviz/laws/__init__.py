@@ -1,6 +1,6 @@
 """The trajectory laws and their registry: method name -> law.
 
-Every law has the same signature, ``build(spec: LawInput) -> (PiecewisePoly, waypoint times)``,
+Every law has the same signature, ``build(spec: LawInput) -> (law, waypoint times, info)``,
 and the same metadata (which waypoint modes it offers, which boundary derivatives it accepts,
 whether it keeps to the limits by construction). ``plan()`` validates input once, then calls
 ``build``.
@@ -9,7 +9,7 @@ whether it keeps to the limits by construction). ``plan()`` validates input once
 from __future__ import annotations
 
 from ..errors import InvalidInputError
-from . import linear, polynomial, spline, trapezoid
+from . import linear, optimal, polynomial, scurve, spline, trapezoid
 from ._base import Law, LawInput
 
 LAWS: dict[str, Law] = {
@@ -20,7 +20,9 @@ LAWS: dict[str, Law] = {
         polynomial.QUINTIC,
         polynomial.SEPTIC,
         trapezoid.LAW,
+        scurve.LAW,
         spline.LAW,
+        optimal.LAW,
     )
 }
 

@@ -13,6 +13,10 @@ from ..ppoly import PiecewisePoly
 
 BOUNDARY_KEYS = ("v0", "v1", "a0", "a1", "j0", "j1")
 
+#: What a law builds: the law itself, the time of each waypoint (K,), and extra facts a law
+#: knows about its result (e.g. ``optimal``'s active constraints), else an empty dict.
+Built = tuple[PiecewisePoly, np.ndarray, dict]
+
 
 @dataclass(frozen=True)
 class LawInput:
@@ -29,7 +33,7 @@ class LawInput:
 @dataclass(frozen=True)
 class Law:
     name: str
-    build: Callable[[LawInput], tuple[PiecewisePoly, np.ndarray]]  # (law, waypoint times (K,))
+    build: Callable[[LawInput], Built]
     vias: tuple[str, ...]  # waypoint modes offered; the first is the default
     boundary: tuple[str, ...]  # boundary derivatives a caller may set (subset of BOUNDARY_KEYS)
     respects_limits: bool  # True: never exceeds vel/acc (and jerk, if it uses one)

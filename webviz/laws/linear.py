@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..ppoly import PiecewisePoly
-from ._base import Law, LawInput, breakpoints, split_duration
+from ._base import Built, Law, LawInput, breakpoints, split_duration
 
 
-def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
+def build(spec: LawInput) -> Built:
     q = spec.waypoints
     dq = np.diff(q, axis=0)
     T_min = (np.abs(dq) / spec.limits.vel).max(axis=1)
@@ -24,7 +24,7 @@ def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
         T, total = split_duration(spec.duration, T_min), spec.duration
     c = np.stack([q[:-1], dq / T[:, None]], axis=1)  # (S, 2, D)
     x = breakpoints(T, total)
-    return PiecewisePoly(x, c), x
+    return PiecewisePoly(x, c), x, {}
 
 
 LAW = Law(name="linear", build=build, vias=("stop", "pass"), boundary=(),

@@ -31,7 +31,15 @@ from functools import cache
 import numpy as np
 
 from ..ppoly import PiecewisePoly
-from ._base import Law, LawInput, breakpoints, fastest_by_search, limit_factor, split_duration
+from ._base import (
+    Built,
+    Law,
+    LawInput,
+    breakpoints,
+    fastest_by_search,
+    limit_factor,
+    split_duration,
+)
 
 
 @cache
@@ -93,7 +101,7 @@ def via_conditions(q: np.ndarray, T: np.ndarray, m: int) -> np.ndarray:
     return out
 
 
-def _build(n: int, spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
+def _build(n: int, spec: LawInput) -> Built:
     q = spec.waypoints
     K, D = q.shape
     m = (n - 1) // 2
@@ -121,7 +129,7 @@ def _build(n: int, spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
         return PiecewisePoly(breakpoints(T, total), solve_odd(n, T, start, end))
 
     if spec.duration is not None and K == 2:
-        return (pp := make(np.array([spec.duration]), spec.duration)), pp.x
+        return (pp := make(np.array([spec.duration]), spec.duration)), pp.x, {}
     T_min = rest_times(n, q[1:] - q[:-1], spec.limits)
     if spec.duration is not None:
         pp = make(split_duration(spec.duration, T_min), spec.duration)
@@ -132,7 +140,7 @@ def _build(n: int, spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
         pp = pp.scaled(limit_factor(pp, spec.limits))
     else:
         pp = fastest_by_search(lambda k: make(T_min * k), spec.limits)
-    return pp, pp.x
+    return pp, pp.x, {}
 
 
 def _law(name: str, n: int, summary: str) -> Law:

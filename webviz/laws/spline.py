@@ -18,7 +18,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import InvalidInputError
 from ..ppoly import PiecewisePoly
-from ._base import Law, LawInput, fastest_by_search, limit_factor
+from ._base import Built, Law, LawInput, fastest_by_search, limit_factor
 
 
 def _knots(q: np.ndarray, kind: str) -> np.ndarray:
@@ -31,7 +31,7 @@ def _knots(q: np.ndarray, kind: str) -> np.ndarray:
     return s / s[-1]
 
 
-def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
+def build(spec: LawInput) -> Built:
     q = spec.waypoints
     bc = spec.options.get("bc", "clamped")
     if bc not in ("clamped", "natural"):
@@ -59,7 +59,7 @@ def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
         pp = pp.scaled(limit_factor(pp, spec.limits))
     else:
         pp = fastest_by_search(make, spec.limits)
-    return pp, pp.x
+    return pp, pp.x, {}
 
 
 LAW = Law(name="spline", build=build, vias=("pass",), boundary=("v0", "v1"),

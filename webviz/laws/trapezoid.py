@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InfeasibleError
 from ..ppoly import PiecewisePoly
-from ._base import Law, LawInput, breakpoints, split_duration
+from ._base import Built, Law, LawInput, breakpoints, split_duration
 
 
 def min_times(dq: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> np.ndarray:
@@ -28,7 +28,7 @@ def min_times(dq: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> np.ndarray:
     return np.where(full, d / vel + vel / acc, 2.0 * np.sqrt(d / acc))
 
 
-def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
+def build(spec: LawInput) -> Built:
     q = spec.waypoints
     vel, acc = spec.limits.vel, spec.limits.acc
     dq = q[1:] - q[:-1]
@@ -75,7 +75,7 @@ def build(spec: LawInput) -> tuple[PiecewisePoly, np.ndarray]:
                             q1 - s * 0.5 * a * rest**2))
     speed = np.where(accel, s * a * tau, np.where(cruise, s * v, s * a * rest))
     half_acc = np.where(accel, 0.5 * s * a, np.where(cruise, 0.0, -0.5 * s * a))
-    return PiecewisePoly(x, np.stack([pos, speed, half_acc], axis=1)), times
+    return PiecewisePoly(x, np.stack([pos, speed, half_acc], axis=1)), times, {}
 
 
 LAW = Law(name="trapezoid", build=build, vias=("stop",), boundary=(), respects_limits=True,

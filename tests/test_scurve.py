@@ -1,0 +1,151 @@
+"""scurve: jerk-limited, time-optimal rest to rest, proven against ruckig."""
+
+import math
+
+import numpy as np
+import pytest
+
+import webviz
+from webviz.laws import LAWS, LawInput
+from webviz.laws.scurve import fastest
+from webviz.limits import Limits
+
+ruckig = pytest.importorskip("ruckig")
+
+GOLDEN = [  # ../shared/notes/references.md: ruckig 0.19.4, one axis from 0 to p
+    (1, 1, 1, 1, 3.1748021039363987),
+    (1, 1, 1, 2, 2.5615528128088303),
+    (1, 0.4, 1, 1, 3.764911064067352),
+    (10, 2, 5, 50, 5.5),
+    (0.01, 2, 5, 50, 0.18566355334451115),
+]
+
+
+def build(W, v, a, j, duration=None):
+    D = np.shape(W)[1]
+    lim = Limits(v, a, j).resolve(D, {})
+    pp, times, _ = LAWS["scurve"].build(LawInput(np.asarray(W, float), duration, lim, "stop"))
+    return pp, times, lim
+
+
+def ruckig_duration(p0, p1, v, a, j):
+    dofs = len(p0)
+    otg = ruckig.Ruckig(dofs)
+    inp = ruckig.InputParameter(dofs)
+    inp.current_position, inp.target_position = list(p0), list(p1)
+    inp.current_velocity = inp.current_acceleration = [0.0] * dofs
+    inp.target_velocity = inp.target_acceleration = [0.0] * dofs
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = list(v), list(a), list(j)
+    traj = ruckig.Trajectory(dofs)
+    result = otg.calculate(inp, traj)
+    assert result in (ruckig.Result.Working, ruckig.Result.Finished)
+    return traj.duration
+
+
+@pytest.mark.parametrize("p, v, a, j, expected", GOLDEN)
+def test_golden_durations(p, v, a, j, expected):
+    pp, _, _ = build([[0.0], [p]], v, a, j)
+    assert pp.duration == pytest.approx(expected, rel=1e-12)
+
+
+def test_minimum_time_per_axis_equals_ruckig_on_4000_random_moves():
+    rng = np.random.default_rng(20261213)
+    n = 4000
+    d = 10 ** rng.uniform(-4, 1.5, n)
+    v, a, j = 10 ** rng.uniform(-1, 1, n), 10 ** rng.uniform(-1, 1.5, n), 10 ** rng.uniform(0, 3, n)
+    ours, _ = fastest(d, v, a, j)
+    theirs = np.array([ruckig_duration([0.0], [d[i]], [v[i]], [a[i]], [j[i]]) for i in range(n)])
+    rel = np.abs(ours - theirs) / theirs
+    assert rel.max() <= 1e-6, f"worst case {np.argmax(rel)}: {rel.max():.3g}"
+
+
+def test_synchronised_duration_equals_ruckig_on_1000_random_5_axis_moves():
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(1000):
+        p0, p1 = rng.uniform(-2, 2, 5), rng.uniform(-2, 2, 5)
+        hold = rng.random(5) < 0.1  # some axes do not move
+        p1[hold] = p0[hold]
+        v, a, j = rng.uniform(0.5, 5, 5), rng.uniform(1, 20, 5), rng.uniform(10, 300, 5)
+        pp, _, _ = build([p0, p1], tuple(v), tuple(a), tuple(j))
+        theirs = ruckig_duration(p0, p1, v, a, j)
+        worst = max(worst, abs(pp.duration - theirs) / theirs)
+    assert worst <= 1e-6
+
+
+def test_every_axis_within_its_limits_on_a_dense_grid_and_synchronised():
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        K = int(rng.integers(2, 5))
+        W = rng.uniform(-2, 2, (K, 4))
+        W[1:, 0] = W[0, 0] if rng.random() < 0.3 else W[1:, 0]  # an axis that does not move
+        v, a, j = rng.uniform(0.3, 4, 4), rng.uniform(0.5, 20, 4), rng.uniform(2, 500, 4)
+        pp, times, lim = build(W, tuple(v), tuple(a), tuple(j))
+        t = np.linspace(0, pp.duration, 10_000)
+        P, V, A, J = pp.evaluate(t)
+        for nu, X in ((1, V), (2, A), (3, J)):
+            assert (np.abs(X) / lim[nu]).max() <= 1 + 1e-9
+        assert np.abs(pp(times) - W).max() <= 1e-9 * max(1, np.abs(W).max())
+        assert np.abs(pp(times, 1)).max() <= 1e-9 and np.abs(pp(times, 2)).max() <= 1e-9
+        # acceleration continuous everywhere (the jerk is bounded, never impulsive)
+        assert len(pp.jumps(2)) == 0 or (pp.jumps(2)[:, 2] < 1e-9 * a.max()).all()
+        # every axis starts and stops together in each segment
+        moving = np.abs(np.diff(W, axis=0)) > 0
+        for k in range(K - 1):
+            inside = (t > times[k] + 1e-9) & (t < times[k + 1] - 1e-9)
+            if inside.any():
+                assert (np.abs(V[inside][:, moving[k]]) > 0).all()
+
+
+def test_a_zero_length_axis_is_an_exact_no_op():
+    pp, _, _ = build([[0.3, 1.0], [0.3, 2.0]], 1.0, 2.0, 10.0)
+    t = np.linspace(0, pp.duration, 1000)
+    P, V, A, J = pp.evaluate(t)
+    assert np.all(P[:, 0] == 0.3) and not V[:, 0].any() and not A[:, 0].any()
+
+
+def test_duration_given_or_too_short():
+    pp, _, _ = build([[0.0], [1.0]], 1, 1, 1, duration=5.0)
+    assert pp.duration == 5.0
+    t = np.linspace(0, 5, 5000)
+    assert np.abs(pp(t, 1)).max() <= 1.0 and np.abs(pp(t, 3)).max() <= 1.0 + 1e-12
+    with pytest.raises(webviz.InfeasibleError, match="the minimum is 3.1748 s"):
+        build([[0.0], [1.0]], 1, 1, 1, duration=3.0)
+
+
+def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        W = rng.uniform(-2, 2, (int(rng.integers(2, 5)), 5))
+        lim = webviz.Limits(vel=tuple(rng.uniform(0.5, 5, 5)), acc=tuple(rng.uniform(1, 20, 5)),
+                            jerk=float(rng.uniform(5, 500)))
+        s = webviz.plan("scurve", W, limits=lim, kind="joint", arm=_free_arm(), samples=10)
+        tr = webviz.plan("trapezoid", W, limits=lim, kind="joint", arm=_free_arm(), samples=10)
+        assert s.duration >= tr.duration * (1 - 1e-12)
+
+
+def _free_arm():
+    """The built-in arm with joint limits wide enough for random joint waypoints."""
+    from dataclasses import replace
+
+    arm = webviz.load_arm()
+    limits = np.array([[-10.0, 10.0]] * 5)
+    limits.setflags(write=False)
+    return replace(arm, limits=limits)
+
+
+def test_plan_api_cli_and_stop_only():
+    traj = webviz.plan("scurve", [[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]], space="task",
+                       samples=300, limits=webviz.Limits(0.3, 1.0, jerk=5.0))
+    m = webviz.metrics(traj)
+    assert not m.violations and m.continuity >= 2
+    assert math.isclose(max(m.percent["jerk"]), 100.0, rel_tol=1e-9)
+    with pytest.raises(webviz.InvalidInputError, match="not offered by scurve"):
+        webviz.plan("scurve", [[0.0] * 5, [0.1] * 5, [0.2] * 5], via="pass")
+
+
+def test_missing_jerk_limit_uses_the_documented_default():
+    traj = webviz.plan("scurve", [[0.0] * 5, [1.0, 0, 0, 0, 0]])
+    assert traj.limits.jerk.tolist() == [100.0] * 5  # webviz.limits.JOINT_DEFAULTS
+    with pytest.raises(webviz.InvalidInputError, match=r"jmax\[0\] = 0.0 must be > 0"):
+        webviz.plan("scurve", [[0.0] * 5, [1.0, 0, 0, 0, 0]], limits=webviz.Limits(jerk=0.0))
