@@ -1,4 +1,4 @@
-"""The command line: ``python -m webviz [plan | bench]``."""
+"""The command line: ``python -m webviz [serve | plan | bench]`` (no command: serve)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m webviz",
         description="webviz: a browser lab for robot-arm trajectories.",
     )
+    _serve_options(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    _serve_options(sub.add_parser("serve", help="start the browser app (the default)"))
     p = sub.add_parser("plan", help="plan a trajectory from a waypoint file, write CSV + JSON",
                        description="Plan a trajectory and write it as CSV with a JSON sidecar. "
                        "Units: SI and radians.")
@@ -51,6 +53,14 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--only", action="append", metavar="SECTION",
                        help="run only this section (repeatable)")
     return parser
+
+
+def _serve_options(p) -> None:
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1; 0.0.0.0 exposes it)")
+    p.add_argument("--port", type=int, default=8080,
+                   help="port (default 8080; if taken, the next free one)")
+    p.add_argument("--urdf", metavar="PATH", help="another arm of the same family")
 
 
 def _methods() -> tuple[str, ...]:
@@ -104,8 +114,12 @@ def main(argv: list[str] | None = None) -> int:
             return _plan(args)
         if args.command == "bench":
             return _bench(args)
-        parser.print_help()
-        return 0
+        from .arm import load_arm
+
+        load_arm(args.urdf)  # a bad --urdf is one line, before any server starts
+        from .ui.app import serve
+
+        return serve(args.host, args.port, args.urdf)
     except WebvizError as exc:
         print(f"webviz: error: {exc}", file=sys.stderr)
         return 2

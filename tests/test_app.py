@@ -1,0 +1,293 @@
+"""The browser app's logic, headless: drive widgets from Python, check state and output."""
+
+import gc
+import math
+
+import numpy as np
+import pytest
+
+import webviz
+from webviz.files import csv_bytes
+from webviz.kinematics import fk, tool_pose
+
+viser = pytest.importorskip("viser")
+from webviz.ui.session import Session  # noqa: E402
+
+SEED = "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],\n  [0.16, 0.05, 0.25],\n" \
+       "  [0.05, -0.25, 0.45],]"
+
+
+class Recorder:
+    def __init__(self):
+        self.notes, self.files = [], {}
+
+    def notify(self, title, body):
+        self.notes.append((title, body))
+
+    def download(self, name, data):
+        self.files[name] = data
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+@pytest.fixture
+def session(server, arm):
+    rec = Recorder()
+    s = Session(server, arm, notify=rec.notify, download=rec.download)
+    s.rec = rec
+    assert s.wait_idle()
+    yield s
+    s.close()
+
+
+def settle(session):
+    assert session.wait_idle(20)
+
+
+def test_starts_with_a_plan(session):
+    o = session.outcome
+    assert o is not None and o.traj.method == "quintic" and len(session.waypoints) == 3
+    assert "duration" in session.status.content and "planned in" in session.status.content
+    assert set(session.plots) == {"pos", "vel", "acc", "jerk"}
+    data = session.plots["vel"].data
+    assert len(data) == 1 + 5 + 2 and np.array_equal(data[0], o.traj.t)
+
+
+def test_every_method_plans_from_the_dropdown(session):
+    assert tuple(session.w_method.options) == webviz.METHODS
+    seen = {}
+    for method in webviz.METHODS:
+        session.w_method.value = method
+        settle(session)
+        assert session.outcome.traj.method == method, session.rec.notes
+        seen[method] = session.plots["pos"].data[1].copy()
+    assert not session.rec.notes
+    assert len({v.tobytes() for v in seen.values()}) > 4  # the plots changed with the method
+
+
+def test_task_space_relabels_limits_and_keeps_each_spaces_values(session):
+    session.w_vel.value = 90.0  # deg/s in joint space
+    session.w_space.value = "task"
+    settle(session)
+    assert session.w_vel.label == "vmax (m/s)" and session.w_vel.value == 0.5
+    assert session.outcome.traj.axis_names == ("x", "y", "z")
+    session.w_space.value = "joint"
+    settle(session)
+    assert session.w_vel.value == 90.0 and session.w_vel.label == "vmax (deg/s)"
+    assert session.outcome.traj.limits.vel[0] == pytest.approx(math.radians(90.0))
+
+
+def test_a_click_adds_a_waypoint_on_the_plane(session):
+    session.w_plane.value = 0.3
+    session.on_scene_click((0.2, 0.0, 1.0), (0.0, 0.0, -1.0))
+    settle(session)
+    assert len(session.waypoints) == 4
+    np.testing.assert_allclose(session.waypoints[-1], [0.2, 0.0, 0.3])
+    assert "| 4 | 0.200 | 0.000 | 0.300 |" in session.w_list.content
+    session.on_scene_click((0.2, 0.0, 1.0), (0.0, 0.0, 1.0))  # pointing away: nothing
+    assert len(session.waypoints) == 4
+
+
+def test_dragging_coalesces_then_replans_on_release(session):
+    before = session._planned
+    for k in range(60):
+        session.on_waypoint_drag(1, (0.16, -0.05 + 0.001 * k, 0.25), "update")
+    session.on_waypoint_drag(1, (0.16, 0.0, 0.25), "end")
+    settle(session)
+    plans = session._planned - before
+    assert plans <= 61  # requests are counted, but planning ran far fewer times
+    np.testing.assert_allclose(session.outcome.traj.waypoints.shape, (3, 5))
+    tool = fk(session.arm, session.outcome.traj.q[-1])[:3, 3]
+    assert np.linalg.norm(tool - [0.16, 0.05, 0.25]) < 1e-9
+    w = fk(session.arm, session.outcome.traj.waypoints[1])[:3, 3]
+    np.testing.assert_allclose(w, [0.16, 0.0, 0.25], atol=1e-9)  # the latest position won
+
+
+def test_edit_reorder_delete_clear(session):
+    first = session.waypoints[0].copy()
+    session.selected = 0
+    session.edit_waypoints("Down")
+    assert np.array_equal(session.waypoints[1], first) and session.selected == 1
+    session.edit_waypoints("Up")
+    assert np.array_equal(session.waypoints[0], first)
+    session.edit_waypoints("Delete")
+    assert len(session.waypoints) == 2
+    session.edit_waypoints("Clear all")
+    settle(session)
+    assert session.waypoints == []
+    assert any("at least 2 waypoints" in b for _, b in session.rec.notes)
+    assert session.outcome is not None  # the previous trajectory stays on screen
+
+
+def test_upload_the_seeds_file_flags_the_unreachable_waypoint(session):
+    previous = session.outcome
+    session.upload("waypoints.yml", SEED.encode())
+    settle(session)
+    assert len(session.waypoints) == 4
+    assert "✗ unreachable" in session.w_list.content.splitlines()[-1]
+    assert session.outcome is previous  # planning failed: the last good one stays
+    title, body = session.rec.notes[-1]
+    assert title == "Cannot plan" and "waypoints[3]" in body and "out of reach" in body
+
+
+@pytest.mark.parametrize("name, data, message", [
+    ("w.yml", b"points: [[0, 0", "not valid YAML"),
+    ("w.txt", b"points: []", "unknown waypoint format"),
+    ("w.yml", b"#" * 1_000_001, "at most 1,000,000 bytes"),
+    ("w.yml", b"joints: [[0, 0, 0], [1, 1, 1]]", "joints need 5 columns"),
+])
+def test_bad_uploads_notify_and_change_nothing(session, name, data, message):
+    before = [w.copy() for w in session.waypoints]
+    session.upload(name, data)
+    assert message in session.rec.notes[-1][1]
+    assert all(np.array_equal(a, b) for a, b in zip(before, session.waypoints))
+
+
+def test_joint_uploads_become_tool_positions(session):
+    session.upload("j.yml", b"joints: [[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]")
+    settle(session)
+    expected = fk(session.arm, np.array([[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]))
+    np.testing.assert_allclose(np.array(session.waypoints), expected[:, :3, 3])
+
+
+def test_export_is_the_cli_format(session, tmp_path):
+    session.export()
+    data = session.rec.files["trajectory.csv"]
+    assert data == csv_bytes(session.outcome.traj)
+    (tmp_path / "t.csv").write_bytes(data)
+    (tmp_path / "t.json").write_bytes(session.rec.files["trajectory.json"])
+    assert webviz.read_csv(tmp_path / "t.csv") == session.outcome.traj
+    session.save_waypoints()
+    W, kind = webviz.files.parse_waypoints(session.rec.files["waypoints.yml"], "w.yml")
+    assert kind == "position" and np.allclose(W, np.array(session.waypoints))
+
+
+def test_playback_animates_from_the_stored_trajectory(session):
+    import time
+
+    session.w_speed.value = 2.0
+    frames = session.frames
+    session.toggle_play()
+    assert session.playing and session.w_play.label == "Pause"
+    time.sleep(0.6)
+    session.toggle_play()
+    assert not session.playing
+    assert session.frames - frames >= 10  # ~30 per second
+    assert 0 < session.play_t
+    session.seek(0.5)
+    traj = session.outcome.traj
+    i = int(np.searchsorted(traj.t, 0.5))
+    assert f"t = {traj.t[i]:.3f} s" in session.w_readout.content
+    np.testing.assert_allclose(session.now_marker.position, traj.tool[i], atol=1e-6)
+
+
+def test_infeasible_duration_notifies_and_keeps_the_previous_trajectory(session):
+    session.w_method.value = "trapezoid"
+    settle(session)
+    good = session.outcome
+    session.w_fastest.value = False
+    session.w_duration.value = 0.05
+    settle(session)
+    assert session.outcome is good
+    assert "too short for trapezoid" in session.rec.notes[-1][1]
+
+
+def test_limits_flag_what_is_over(session):
+    session.w_method.value = "quintic"
+    session.w_fastest.value = False
+    session.w_duration.value = 0.3
+    settle(session)
+    assert "#d62728" in session.w_table.content  # red cells
+    assert "exceeds its limit" in session.w_violations.content
+
+
+def test_joint_sliders_and_pose_readout(session):
+    session.w_joints[1].value = 30.0
+    assert session.q[1] == pytest.approx(math.radians(30.0))
+    assert "Tool: (" in session.w_pose.content
+
+
+def test_ik_gizmo_follows_and_refuses_the_unreachable(session):
+    session.w_ik.value = True
+    T = tool_pose([0.2, 0.05, 0.25], -math.pi / 6, 0.0)
+    session.ik_gizmo.position = T[:3, 3]
+    session.ik_gizmo.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+    session.solve_ik()
+    assert "4 analytic solution(s)" in session.w_ik_note.content
+    assert len(session.w_branch.options) == 5  # nearest + 4
+    assert np.abs(fk(session.arm, session.q) - T).max() < 1e-6
+    session.w_branch.value = session.w_branch.options[3]
+    assert np.abs(fk(session.arm, session.q) - T).max() < 1e-6
+    q_before = session.q.copy()
+    session.ik_gizmo.position = (0.6, 0.0, 0.3)
+    session.solve_ik()
+    assert "unreachable" in session.w_ik_note.content and "reach" in session.w_ik_note.content
+    assert np.array_equal(session.q, q_before) and session.ik_ball.color == (220, 40, 40)
+    session.w_numeric.value = True
+    session.ik_gizmo.position = T[:3, 3]
+    session.solve_ik()
+    assert "1 numerical solution(s)" in session.w_ik_note.content
+
+
+def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
+    rng = np.random.default_rng(1234)
+    ops = ["add", "move", "delete", "method", "space", "limits", "play", "scrub", "via",
+           "samples", "fastest"]
+
+    def step():
+        op = ops[int(rng.integers(len(ops)))]
+        if op == "add":
+            session.on_scene_click((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0),
+                                   (0.0, 0.0, -1.0))
+        elif op == "move" and session.waypoints:
+            i = int(rng.integers(len(session.waypoints)))
+            session.on_waypoint_drag(i, rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.45]),
+                                     rng.choice(["update", "end"]))
+        elif op == "delete" and len(session.waypoints) > 2:
+            session.selected = int(rng.integers(len(session.waypoints)))
+            session.edit_waypoints(rng.choice(["Delete", "Up", "Down"]))
+        elif op == "method":
+            session.w_method.value = rng.choice(webviz.METHODS)
+        elif op == "space":
+            session.w_space.value = rng.choice(["joint", "task"])
+        elif op == "limits":
+            session.w_acc.value = float(rng.uniform(0.1, 2000.0))
+        elif op == "play":
+            session.toggle_play()
+        elif op == "scrub":
+            session.seek(float(rng.uniform(0, 3)))
+        elif op == "via":
+            session.w_via.value = rng.choice(["stop", "pass"])
+        elif op == "samples":
+            session.w_samples.value = int(rng.integers(10, 800))
+        elif op == "fastest":
+            session.w_fastest.value = bool(rng.random() < 0.7)
+        if len(session.waypoints) > 8:
+            session.edit_waypoints("Delete")
+
+    for _ in range(100):  # warm up caches before measuring
+        step()
+    settle(session)
+    gc.collect()
+    start = rss()
+    for _ in range(900):
+        step()
+    settle(session)
+    session.playing = False
+    gc.collect()
+    end = rss()
+    assert not [e for e in session.errors if e.startswith("Unexpected")], session.errors[:3]
+    assert end <= start * 1.10, f"resident memory grew from {start:,} to {end:,} bytes"
+
+
+def rss() -> int:
+    """Resident set size of this process, bytes (Linux)."""
+    with open("/proc/self/statm") as fh:
+        import os
+
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")

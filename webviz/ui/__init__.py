@@ -1,0 +1,1 @@
+"""The browser app (the only part of webviz that imports viser)."""

@@ -1,0 +1,176 @@
+"""What the browser app computes, without viser: settings in, a complete outcome out.
+
+The app's callbacks read widgets into ``Settings``, call ``compute`` (the one back-end
+function: plan, metrics, plot data), and write the ``Outcome`` back to widgets. Keeping it
+here makes every piece of the app's logic testable without a browser or a server.
+Display units live here too: the UI shows joint angles in degrees, everything else in SI.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..arm import Arm
+from ..errors import WebvizError
+from ..kinematics import ik, tool_pose
+from ..laws import LAWS
+from ..limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits
+from ..metrics import Metrics, metrics
+from ..planning import PITCH_STEP, plan
+from ..trajectory import Trajectory
+
+QUANTITIES = ("pos", "vel", "acc", "jerk")
+TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
+PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363")
+
+
+def units(space: str, quantity: str) -> str:
+    base = "deg" if space == "joint" else "m"
+    return {"pos": base, "vel": f"{base}/s", "acc": f"{base}/s²", "jerk": f"{base}/s³"}[quantity]
+
+
+def display_scale(space: str) -> float:
+    """Factor from SI to display units: degrees for joints, metres for the tool."""
+    return math.degrees(1.0) if space == "joint" else 1.0
+
+
+def default_limits(arm: Arm, space: str) -> dict[str, float]:
+    """The planner's default limits (SI), as one number per quantity for the UI."""
+    if space == "joint":
+        return {"vel": float(arm.vel_limits.min()), **JOINT_DEFAULTS}
+    return dict(TASK_DEFAULTS)
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything the Trajectory panel sets. Limits in SI for the chosen space."""
+
+    method: str = "quintic"
+    space: str = "joint"
+    via: str = "stop"  # wish; a law that does not offer it uses its own (see Outcome.via)
+    fastest: bool = True
+    duration: float = 2.0
+    samples: int = 400
+    vel: float = 2 * math.pi
+    acc: float = 10.0
+    jerk: float = 100.0
+    pitch: float | None = None  # rad; None: chosen
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """A computed trajectory with everything the UI shows about it."""
+
+    traj: Trajectory
+    metrics: Metrics
+    seconds: float  # planning time
+    via: str  # the waypoint mode actually used
+    plots: dict = field(default_factory=dict)  # quantity -> tuple of arrays (x, series...)
+    series: dict = field(default_factory=dict)  # quantity -> series labels (after x)
+
+
+def reachable(arm: Arm, points) -> np.ndarray:
+    """Per tool-position waypoint: does any approach pitch reach it within the limits?"""
+    P = np.asarray(points, dtype=float).reshape(-1, 3)
+    if len(P) == 0:
+        return np.zeros(0, dtype=bool)
+    grid = np.arange(-math.pi, math.pi, PITCH_STEP)
+    S = ik(arm, tool_pose(np.broadcast_to(P, (len(grid),) + P.shape), grid[:, None], 0.0))
+    return (~np.isnan(S[..., 0])).any(axis=(0, 2))
+
+
+def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
+    """Plan the waypoints (tool positions, K x 3) with these settings; raises WebvizError."""
+    W = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+    if len(W) < 2:
+        raise WebvizError("add at least 2 waypoints (click in the scene, or upload a file)")
+    law = LAWS[settings.method]
+    via = settings.via if settings.via in law.vias else law.vias[0]
+    t0 = time.perf_counter()
+    traj = plan(settings.method, W, kind="position", space=settings.space, arm=arm,
+                duration=None if settings.fastest else settings.duration,
+                samples=settings.samples, via=via, pitch=settings.pitch, q_start=q_start,
+                limits=Limits(settings.vel, settings.acc, settings.jerk))
+    m = metrics(traj)
+    seconds = time.perf_counter() - t0
+    plots, series = plot_data(traj)
+    return Outcome(traj, m, seconds, via, plots, series)
+
+
+def plot_data(traj: Trajectory) -> tuple[dict, dict]:
+    """uPlot data per quantity: (t, one series per axis, then +limit and -limit), display units."""
+    k = display_scale(traj.space)
+    t = np.asarray(traj.t, dtype=float)
+    plots, series = {}, {}
+    for order, name in enumerate(QUANTITIES):
+        values = (traj.pos, traj.vel, traj.acc, traj.jerk)[order] * k
+        data = [t] + [values[:, i].copy() for i in range(traj.dim)]
+        labels = list(traj.axis_names)
+        if order >= 1:
+            lim = float(np.max(traj.limits[order])) * k
+            data += [np.full_like(t, lim), np.full_like(t, -lim)]
+            labels += ["+limit", "-limit"]
+        plots[name], series[name] = tuple(data), tuple(labels)
+    return plots, series
+
+
+def _num(value: float) -> str:
+    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
+
+
+RED = 'style="color:#d62728;font-weight:bold"'
+
+
+def limits_table(outcome: Outcome) -> str:
+    """HTML: per axis the peak and its % of the limit; anything over 100 % in red."""
+    m, traj = outcome.metrics, outcome.traj
+    k = display_scale(traj.space)
+    head = "".join(f"<th>{q} ({units(traj.space, q)})</th>" for q in ("vel", "acc", "jerk"))
+    rows = [f"<tr><th>axis</th>{head}</tr>"]
+    for i, name in enumerate(traj.axis_names):
+        cells = []
+        for q in ("vel", "acc", "jerk"):
+            if m.impulsive[q][i]:
+                cells.append(f"<td {RED}>impulsive</td>")
+                continue
+            pct = m.percent[q][i]
+            text = f"{pct:.0f} % ({_num(m.peak[q][i] * k)})"
+            style = f" {RED}" if pct > 100 + 1e-7 else ""
+            cells.append(f"<td{style}>{text}</td>")
+        rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
+    return ('<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
+            + "".join(rows) + "</table>")
+
+
+def violations_text(outcome: Outcome, limit: int = 8) -> str:
+    """HTML list of what exceeds a limit (or is impulsive), with time and axis."""
+    v = outcome.metrics.violations
+    if not v:
+        return '<p style="color:#2ca02c">✓ within every limit</p>'
+    items = [f"<li {RED}>{x.describe()}</li>" for x in v[:limit]]
+    if len(v) > limit:
+        items.append(f"<li>… and {len(v) - limit} more</li>")
+    return '<ul style="font-size:0.85em;padding-left:1.2em">' + "".join(items) + "</ul>"
+
+
+def limiting_text(outcome: Outcome) -> str:
+    """Why it is slow (optimal): the share of time each axis's velocity or acceleration binds."""
+    traj = outcome.traj
+    if not traj.limiting:
+        return ""
+    share: dict[tuple[str, str], float] = {}
+    for t0, t1, quantity, axis in traj.limiting:
+        share[(axis, quantity)] = share.get((axis, quantity), 0.0) + (t1 - t0)
+    top = sorted(share.items(), key=lambda kv: -kv[1])[:5]
+    parts = [f"{axis} {q} {100 * d / traj.duration:.0f} %" for (axis, q), d in top]
+    return "What limits the motion (share of time): " + ", ".join(parts)
+
+
+def summary_text(outcome: Outcome) -> str:
+    traj = outcome.traj
+    return (f"**{traj.method}**, {traj.space} space, via {outcome.via}: duration "
+            f"**{traj.duration:.3f} s**, planned in {outcome.seconds * 1e3:.1f} ms")
