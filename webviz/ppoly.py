@@ -83,26 +83,41 @@ class PiecewisePoly:
         return PiecewisePoly(self.x * factor, self.c / factor ** k[None, :, None])
 
     def peaks(self, nu: int) -> tuple[np.ndarray, np.ndarray]:
-        """Exact max |p^(nu)| over the whole domain, per axis, and the time where it occurs."""
+        """Exact max |p^(nu)| over the whole domain, per axis, and the time where it occurs.
+
+        Candidates are both ends of every piece and the critical points inside. Root finding
+        runs only on pieces that could beat the best end value: a piece's Bernstein
+        coefficients bound the polynomial on it (convex hull property).
+        """
         dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
-        m, _, D = dc.shape
+        m, d1, D = dc.shape
         h = np.diff(self.x)
-        # candidates: both ends of every piece, and critical points inside
-        cand_tau = [np.zeros((m, D)), np.broadcast_to(h[:, None], (m, D))]
+        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])  # on [0, 1]
+        start, end = np.abs(unit[:, 0, :]), np.abs(unit.sum(axis=1))  # (m, D)
+        ends = np.where(end > start, end, start)
+        i_best = ends.argmax(axis=0)
+        cols = np.arange(D)
+        peak = ends[i_best, cols]
+        where = self.x[i_best] + np.where(end[i_best, cols] > start[i_best, cols],
+                                          h[i_best], 0.0)
         crit = self.derivative_coefficients(nu + 1)
-        if crit.shape[1] >= 2:
-            roots = _unit_roots(crit, h)  # (m, D, r) in [0, h], NaN padded
-            cand_tau.extend(np.moveaxis(roots, -1, 0))
-        tau = np.stack(cand_tau)  # (C, m, D)
-        powers = tau[..., None] ** np.arange(dc.shape[1])  # (C, m, D, d+1)
-        values = np.abs(np.einsum("cmdk,mkd->cmd", np.nan_to_num(powers), dc))
-        values = np.where(np.isnan(tau), -np.inf, values)
-        flat = values.reshape(-1, D)
-        best = np.argmax(flat, axis=0)
-        ci, mi = np.unravel_index(best, values.shape[:2])
-        peak = flat[best, np.arange(D)]
-        where = self.x[mi] + tau[ci, mi, np.arange(D)]
-        return peak, where
+        if crit.shape[1] < 2:
+            return peak, where
+        bound = np.abs(np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)).max(axis=1)
+        pieces = np.nonzero((bound > peak * (1 + 1e-12)).any(axis=1))[0]
+        if len(pieces) == 0:
+            return peak, where
+        roots = _unit_roots(crit[pieces], h[pieces])  # (p, D, r) in [0, h], NaN padded
+        powers = np.nan_to_num(roots)[..., None] ** np.arange(d1)  # (p, D, r, d + 1)
+        values = np.abs(np.einsum("pdrk,pkd->pdr", powers, dc[pieces]))
+        values = np.where(np.isnan(roots), -np.inf, values)
+        flat = values.transpose(1, 0, 2).reshape(D, -1)  # (D, p * r)
+        j = flat.argmax(axis=1)
+        inner = flat[cols, j]
+        better = inner > peak
+        pi, ri = np.unravel_index(j, (len(pieces), roots.shape[2]))
+        where = np.where(better, self.x[pieces[pi]] + roots[pi, cols, ri], where)
+        return np.where(better, inner, peak), where
 
     def peak_ratio(self, nu: int, limit: np.ndarray) -> float:
         """max over axes of (exact max |p^(nu)|) / limit, but cheaper than ``peaks``.
@@ -129,27 +144,23 @@ class PiecewisePoly:
     def jumps(self, nu: int, *, rest_outside: bool = True, rtol: float = 1e-9) -> np.ndarray:
         """Times (with axis) where p^(nu) is discontinuous: interior breakpoints and, with
         ``rest_outside``, the two ends against a motion at rest before and after (nu >= 1).
-        Returns an array of (time, axis, size) rows."""
+        Returns an array of (time, axis, size) rows, in time order."""
         dc = self.derivative_coefficients(nu)
         h = np.diff(self.x)
-        k = np.arange(dc.shape[1])
-        left = np.einsum("mkd,mk->md", dc, h[:, None] ** k)  # value at the end of each piece
+        powers = h[:, None] ** np.arange(dc.shape[1])
+        left = np.einsum("mkd,mk->md", dc, powers)  # value at the end of each piece
         right = dc[:, 0, :]  # value at the start of each piece
         # the size of p^(nu) over the whole axis (a bound: sum |c_k| h^k), to judge a gap by
-        scale = np.einsum("mkd,mk->md", np.abs(dc), h[:, None] ** k).max(axis=0)
-        scale = np.maximum(scale, 1e-300)
-        rows = []
-        if len(h) > 1:
-            gap = np.abs(right[1:] - left[:-1])
-            for i, d in zip(*np.nonzero(gap > rtol * scale)):
-                rows.append((self.x[i + 1], d, gap[i, d]))
+        scale = np.maximum(np.einsum("mkd,mk->md", np.abs(dc), powers).max(axis=0), 1e-300)
+        times, sizes = [self.x[1:-1, None]], [np.abs(right[1:] - left[:-1])]
         if rest_outside and nu >= 1:
-            for d in np.nonzero(np.abs(right[0]) > rtol * scale)[0]:
-                rows.append((self.x[0], d, abs(right[0, d])))
-            for d in np.nonzero(np.abs(left[-1]) > rtol * scale)[0]:
-                rows.append((self.x[-1], d, abs(left[-1, d])))
-        rows.sort()
-        return np.array(rows, dtype=float).reshape(-1, 3)
+            times += [self.x[:1, None], self.x[-1:, None]]
+            sizes += [np.abs(right[:1]), np.abs(left[-1:])]
+        t = np.broadcast_to(np.concatenate(times), np.concatenate(sizes).shape)
+        size = np.concatenate(sizes)
+        i, d = np.nonzero(size > rtol * scale)
+        rows = np.stack([t[i, d], d.astype(float), size[i, d]], axis=1)
+        return rows[np.lexsort((rows[:, 1], rows[:, 0]))]
 
 
 @cache

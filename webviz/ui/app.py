@@ -28,12 +28,12 @@ class App:
         self._lock = threading.Lock()
         server.gui.configure_theme(show_share_button=False, control_width="large",
                                    titlebar_content=None)
+        server.initial_camera.position = (0.48, -0.36, 0.36)
+        server.initial_camera.look_at = (0.1, 0.0, 0.2)
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        client.camera.position = (0.5, -0.38, 0.36)
-        client.camera.look_at = (0.08, 0.0, 0.2)
         session = Session(
             client, self.arm,
             notify=lambda title, body: client.add_notification(

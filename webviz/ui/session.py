@@ -29,7 +29,7 @@ from . import model
 
 DEG = 180.0 / math.pi
 START_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
-FPS = 30.0
+FPS = 40.0  # playback frame rate (frames per second)
 MAX_UPLOAD = 1_000_000
 
 
@@ -540,9 +540,14 @@ class Session:
         self.frames += 1
 
     def _play_loop(self) -> None:
-        last = time.monotonic()
-        while not self._closed.wait(1.0 / FPS):
+        last = next_frame = time.monotonic()
+        while True:
+            next_frame += 1.0 / FPS  # a fixed rate, whatever a frame costs
+            if self._closed.wait(max(0.0, next_frame - time.monotonic())):
+                return
             now = time.monotonic()
+            if now - next_frame > 1.0:  # fell far behind (a paused process): start afresh
+                next_frame = now
             dt, last = now - last, now
             with self.lock:
                 if not self.playing or self.outcome is None:

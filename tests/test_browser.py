@@ -1,0 +1,216 @@
+"""End to end in a real browser: Debian's chromium driven by Playwright, fully offline.
+
+Without a chromium these tests skip (with the reason) - except in CI (CI=true), where a
+missing browser is a failure. Playwright never downloads a browser here: it is handed
+Debian's binary.
+"""
+
+import os
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import webviz
+
+pytestmark = pytest.mark.browser
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = next((p for p in (shutil.which("chromium"), shutil.which("chromium-browser"),
+                             "/usr/bin/chromium") if p and Path(p).exists()), None)
+ARGS = ["--no-sandbox", "--disable-gpu", "--headless=new", "--enable-unsafe-swiftshader",
+        "--disable-background-networking", "--disable-component-update", "--no-first-run",
+        "--disable-sync"]
+PROJECT = """([name, dx, dy, dz]) => {
+  const m = window.__viserMutable;
+  const ref = m.nodeRefFromName[name];
+  const obj = ref.current ?? ref;
+  const v = new obj.position.constructor();
+  obj.getWorldPosition(v); v.x += dx; v.y += dy; v.z += dz;
+  v.project(m.camera.current ?? m.camera);
+  const r = (m.canvas.current ?? m.canvas).getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+
+
+def _require_browser():
+    if CHROMIUM is None:
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail("CI=true but no chromium binary: .ci/run installs Debian's chromium")
+        pytest.skip("no chromium found (apt-get install chromium); browser tests skipped")
+    return pytest.importorskip("playwright.sync_api")
+
+
+@pytest.fixture(scope="module")
+def app():
+    _require_browser()
+    from webviz.ui.app import start
+
+    a = start(host="127.0.0.1", port=0)
+    yield a
+    a.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    pw = _require_browser()
+    with pw.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+class Tab:
+    """One browser context (one user) on the app, with its server-side session."""
+
+    def __init__(self, browser, app):
+        self.app = app
+        known = set(app.sessions)
+        self.external, self.console = [], []
+        self.context = browser.new_context(viewport={"width": 1400, "height": 900},
+                                           accept_downloads=True)
+        self.context.route("**/*", self._route)
+        self.page = self.context.new_page()
+        self.page.on("console", lambda m: m.type == "error" and self.console.append(m.text))
+        self.page.on("pageerror", lambda e: self.console.append(str(e)))
+        t0 = time.perf_counter()
+        self.page.goto(app.url)
+        self.page.wait_for_selector("text=Method", timeout=30_000)
+        self.ready = time.perf_counter() - t0
+        deadline = time.monotonic() + 15
+        while not (set(app.sessions) - known) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        (cid,) = set(app.sessions) - known
+        self.session = app.sessions[cid]
+        assert self.session.wait_idle(20)
+
+    def _route(self, route):
+        url = route.request.url
+        host = url.split("//", 1)[-1].split("/", 1)[0].split(":")[0]
+        if host in ("127.0.0.1", "localhost"):
+            route.continue_()
+        else:
+            self.external.append(url)
+            route.abort()
+
+    def tab(self, name):
+        self.page.get_by_role("tab", name=name).click()
+
+    def chart_data(self, quantity):
+        uuid = self.session.plots[quantity]._impl.uuid
+        return self.page.evaluate(
+            "(u) => { const c = window.__viserTestpoints.uplots[u];"
+            " return c ? c.chart.data.map(a => Array.from(a)) : null }", uuid)
+
+    def wait_for(self, predicate, timeout=20.0):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if predicate():
+                return True
+            time.sleep(0.1)
+        return False
+
+    def close(self):
+        self.context.close()
+
+
+@pytest.fixture
+def tab(browser, app):
+    t = Tab(browser, app)
+    yield t
+    t.close()
+
+
+def test_loads_offline_without_errors_and_lists_every_method(tab):
+    assert tab.external == []  # nothing leaves 127.0.0.1
+    assert tab.console == []
+    print(f"\npage ready in {tab.ready:.2f} s")
+    assert tab.ready < 20  # generous: software WebGL on a loaded machine
+    tab.page.get_by_label("Method").click()
+    for method in webviz.METHODS:
+        assert tab.page.get_by_role("option", name=method, exact=True).is_visible()
+    tab.page.keyboard.press("Escape")
+    shot = ROOT / "static" / "screenshot.png" if os.environ.get("WEBVIZ_UPDATE_SCREENSHOT") \
+        else None
+    if shot:
+        close = tab.page.locator(".mantine-Notification-closeButton")
+        for i in range(close.count()):
+            close.nth(i).click()
+        tab.session.seek(0.6)
+        tab.tab("Plots")
+        time.sleep(1.5)
+        tab.page.screenshot(path=str(shot))
+
+
+def test_switching_method_changes_the_plot_data_in_the_browser(tab):
+    tab.tab("Plots")
+    assert tab.wait_for(lambda: tab.chart_data("pos") is not None)
+    before = tab.chart_data("pos")
+    tab.tab("Trajectory")
+    tab.page.get_by_label("Method").click()
+    tab.page.get_by_role("option", name="trapezoid", exact=True).click()
+    assert tab.wait_for(lambda: tab.session.outcome.traj.method == "trapezoid")
+    tab.tab("Plots")
+    assert tab.wait_for(lambda: (d := tab.chart_data("pos")) is not None and d != before)
+    after = tab.chart_data("pos")
+    np.testing.assert_allclose(after[0], tab.session.outcome.traj.t, rtol=1e-6)
+
+
+def test_a_click_in_the_scene_adds_a_waypoint(tab):
+    n = len(tab.session.waypoints)
+    tab.page.mouse.click(420, 640)  # the ground in front of the camera, below the plane
+    assert tab.wait_for(lambda: len(tab.session.waypoints) == n + 1)
+    p = tab.session.waypoints[-1]
+    assert p[2] == pytest.approx(tab.session.w_plane.value)
+    assert tab.session.wait_idle()
+
+
+def test_dragging_a_waypoint_gizmo_replans(tab):
+    s = tab.session
+    before, plans = s.waypoints[1].copy(), s._planned
+    # the gizmo's vertical arrow (three.js is y-up: viser's z is three's y)
+    x, y = tab.page.evaluate(PROJECT, ["/waypoints/wp1", 0.0, 0.03, 0.0])
+    tab.page.mouse.move(x, y)
+    tab.page.mouse.down()
+    for k in range(1, 12):
+        tab.page.mouse.move(x, y - 4 * k)
+        time.sleep(0.03)
+    tab.page.mouse.up()
+    assert tab.wait_for(lambda: s.waypoints[1][2] > before[2] + 0.01)
+    assert s.wait_idle() and s._planned > plans
+    tool = webviz.fk(s.arm, s.outcome.traj.waypoints[1])[:3, 3]
+    np.testing.assert_allclose(tool, s.waypoints[1], atol=1e-9)  # planned through the new spot
+
+
+def test_the_csv_download_is_a_valid_trajectory(tab, tmp_path):
+    with tab.page.expect_download() as info:
+        tab.page.get_by_role("button", name="Download CSV + JSON").click()
+    download = info.value
+    path = tmp_path / download.suggested_filename
+    download.save_as(path)
+    assert path.name == "trajectory.csv"
+    text = path.read_text()
+    assert text.encode() == webviz.files.csv_bytes(tab.session.outcome.traj)
+    header, *rows = text.splitlines()
+    assert header.startswith("t,base_yaw,") and len(rows) == tab.session.outcome.traj.samples
+    data = np.array([[float(v) for v in r.split(",")] for r in rows])
+    assert np.all(np.diff(data[:, 0]) > 0)
+
+
+def test_two_browser_contexts_stay_isolated(browser, app):
+    a, b = Tab(browser, app), Tab(browser, app)
+    try:
+        assert a.session is not b.session
+        a.page.mouse.click(420, 640)
+        assert a.wait_for(lambda: len(a.session.waypoints) == 4)
+        b.page.get_by_label("Method").click()
+        b.page.get_by_role("option", name="scurve", exact=True).click()
+        assert b.wait_for(lambda: b.session.outcome.traj.method == "scurve")
+        assert len(b.session.waypoints) == 3
+        assert a.session.w_method.value == "quintic" and a.session.wait_idle()
+        assert a.session.outcome.traj.method == "quintic"
+    finally:
+        a.close()
+        b.close()
