@@ -291,3 +291,47 @@ def rss() -> int:
         import os
 
         return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_the_server_binds_loopback_prints_its_url_and_stops_on_ctrl_c(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import urllib.request
+
+    p = subprocess.Popen([sys.executable, "-m", "webviz", "--port", "0"], cwd=tmp_path,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = ""
+        while "webviz is running at" not in line:
+            line = p.stdout.readline()
+            assert line or p.poll() is None, "the server exited early"
+        url = line.split("running at ")[1].split()[0]
+        assert url.startswith("http://127.0.0.1:")
+        assert urllib.request.urlopen(url, timeout=10).status == 200
+        p.send_signal(signal.SIGINT)
+        out, _ = p.communicate(timeout=15)
+        assert p.returncode == 0 and "Traceback" not in out
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
+def test_a_bad_urdf_is_one_line_before_any_server_starts(tmp_path):
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "webviz", "--urdf", "missing.urdf"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stderr.strip().count("\n") == 0
+    assert "missing.urdf' does not exist" in out.stderr
+
+
+def test_start_defaults_to_loopback():
+    from webviz.ui.app import start
+
+    app = start(port=0)
+    try:
+        assert app.server.get_host() == "127.0.0.1"
+    finally:
+        app.stop()

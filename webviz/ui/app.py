@@ -8,6 +8,7 @@ on one server never see each other's waypoints, method or playback.
 from __future__ import annotations
 
 import logging
+import signal
 import threading
 import time
 from pathlib import Path
@@ -69,10 +70,15 @@ def start(host: str = "127.0.0.1", port: int = 8080, urdf: str | Path | None = N
     return App(server, arm)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def serve(host: str = "127.0.0.1", port: int = 8080, urdf: str | Path | None = None) -> int:
     """Run the app until Ctrl-C. Prints the URL it really listens on."""
     app = start(host, port, urdf)
     print(f"webviz is running at {app.url}  (Ctrl-C to stop)", flush=True)
+    signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops it as cleanly as Ctrl-C
     try:
         while True:
             time.sleep(0.5)
