@@ -335,3 +335,26 @@ def test_start_defaults_to_loopback():
         assert app.server.get_host() == "127.0.0.1"
     finally:
         app.stop()
+
+
+def test_compare_view_rows_paths_and_errors(session):
+    for method in ("quintic", "trapezoid", "optimal"):
+        session.w_compare[method].value = True
+    settle(session)
+    rows = session.compared
+    assert [r.method for r in rows] == ["quintic", "trapezoid", "optimal"]
+    assert all(r.outcome is not None for r in rows)
+    assert rows[2].outcome.traj.duration <= rows[0].outcome.traj.duration
+    html = session.w_compare_table.content
+    assert html.count("<tr>") == 4 and "LDLJ" in html and "∞" in html  # trapezoid's jerk
+    assert set(session._compare_paths) == {"quintic", "trapezoid", "optimal"}
+    session.w_fastest.value = False
+    session.w_duration.value = 0.2  # too short for trapezoid: a row says so, others plan
+    settle(session)
+    assert "too short for trapezoid" in session.w_compare_table.content
+    assert set(session._compare_paths) == {"quintic", "optimal"} or \
+        "too short for optimal" in session.w_compare_table.content
+    for method in ("quintic", "trapezoid", "optimal"):
+        session.w_compare[method].value = False
+    settle(session)
+    assert session._compare_paths == {}

@@ -214,3 +214,16 @@ def test_two_browser_contexts_stay_isolated(browser, app):
     finally:
         a.close()
         b.close()
+
+
+def test_the_compare_view_overlays_paths_and_tabulates_metrics(tab):
+    tab.tab("Compare")
+    for method in ("scurve", "optimal"):
+        tab.page.get_by_label(f"compare {method}").check()
+    assert tab.wait_for(lambda: [r.method for r in tab.session.compared] == ["scurve",
+                                                                             "optimal"])
+    table = tab.page.locator("table", has_text="LDLJ")
+    assert table.is_visible() and "scurve" in table.inner_text()
+    assert tab.wait_for(lambda: tab.page.evaluate(
+        "() => ['/compare/scurve', '/compare/optimal'].every("
+        "n => window.__viserMutable.nodeRefFromName[n] !== undefined)"))

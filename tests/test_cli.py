@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SEED = ROOT.parent / "shared" / "seed" / "waypoints.yml"
+SEED = ROOT / "static" / "seed_waypoints.yml"  # the seed project's file, as it was
 GOOD = "points: [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]\n"
 
 

@@ -11,7 +11,7 @@ import webviz
 from webviz.kinematics import fk
 
 DATA = Path(__file__).parent / "data"
-SEED = Path(__file__).resolve().parents[2] / "shared" / "seed" / "waypoints.yml"
+SEED = Path(__file__).resolve().parents[1] / "static" / "seed_waypoints.yml"  # as it was
 CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "spline")
 ALL = CLASSIC + ("scurve", "optimal")
 QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])  # the seed's joint-space benchmark

@@ -23,7 +23,9 @@ from .kinematics import tool_target as tool_target
 from .laws import METHODS as METHODS
 from .limits import Limits as Limits
 from .metrics import Metrics as Metrics
+from .metrics import Quality as Quality
 from .metrics import metrics as metrics
+from .metrics import quality as quality
 from .planning import plan as plan
 from .trajectory import Trajectory as Trajectory
 

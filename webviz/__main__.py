@@ -51,7 +51,10 @@ def _parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="fewer repetitions (under 30 s)")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
     bench.add_argument("--only", action="append", metavar="SECTION",
-                       help="run only this section (repeatable)")
+                       help="run only this section (repeatable): kinematics, laws, methods, "
+                       "quality, oracles, app")
+    bench.add_argument("--svg", metavar="PATH", help="also write a chart of the methods and "
+                       "quality sections")
     return parser
 
 
@@ -101,8 +104,16 @@ def _bench(args) -> int:
     if unknown:
         raise WebvizError(f"unknown bench section {unknown[0]!r}; "
                           f"choose from {', '.join(bench.SECTIONS)}")
-    result = bench.run(args.only, quick=args.quick)
-    print(json.dumps(result, indent=2) if args.json else bench.format_table(result))
+    sections = args.only
+    if args.svg and sections and not {"methods", "quality"} <= set(sections):
+        raise WebvizError("--svg needs the methods and quality sections")
+    result = bench.run(sections, quick=args.quick)
+    if args.svg:
+        from pathlib import Path
+
+        Path(args.svg).write_text(bench.chart_svg(result))
+    print(json.dumps(result, indent=2, default=float) if args.json
+          else bench.format_table(result))
     return 0
 
 

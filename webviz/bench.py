@@ -335,8 +335,102 @@ def _page_ready(chromium: str, loads: int) -> list[float]:
     return times
 
 
-SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "oracles": bench_oracles,
-            "app": bench_app}
+# ----------------------------------------------------------------------------- methods, quality
+
+SEED_TASK = np.array([[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]])  # the seed's task benchmark
+
+
+def _random_motions(count: int, seed: int = 2026) -> list[tuple[str, np.ndarray]]:
+    """Seeded random waypoint sets the arm reaches: joint sets, and tool-position sets."""
+    from .errors import WebvizError
+    from .kinematics import fk
+    from .planning import plan
+
+    arm = load_arm()
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < count:
+        K = int(rng.integers(2, 6))
+        lo, hi = arm.limits[:, 0] * 0.6, arm.limits[:, 1] * 0.6
+        q = rng.uniform(lo, hi, (K, arm.dof))
+        if len(out) % 2 == 0:
+            out.append(("joint", q))
+            continue
+        W = fk(arm, q)[:, :3, 3]
+        try:  # keep tool-position sets whose straight segments the arm can follow
+            plan("linear", W, kind="position", space="task", samples=50)
+        except WebvizError:
+            continue
+        out.append(("position", W))
+    return out
+
+
+def bench_methods(quick: bool = False) -> dict:
+    """Every method, joint (5 axes) and task (3 axes) space, 50 and 1000 samples, on the seed's
+    benchmark motion and on seeded random waypoint sets; as fast as the limits allow."""
+    from .errors import WebvizError
+    from .laws import LAWS, METHODS
+    from .planning import plan
+
+    motions = [("seed", "joint", np.stack([BENCH_QA, BENCH_QB]), "joint"),
+               ("seed", "task", SEED_TASK, "position")]
+    for i, (kind, W) in enumerate(_random_motions(4 if quick else 12)):
+        motions.append((f"random {i}", "joint" if i % 2 == 0 else "task", W, kind))
+    rounds = 2 if quick else 7
+    samples: dict[tuple, list[float]] = {}
+    failures = 0
+    for _ in range(rounds + 1):  # the first round warms up
+        for name, space, W, kind in motions:
+            for n in (50, 1000):
+                for method in METHODS:
+                    via = LAWS[method].vias[-1]  # pass where offered
+                    t0 = time.perf_counter()
+                    try:
+                        plan(method, W, kind=kind, space=space, samples=n, via=via)
+                    except WebvizError:
+                        failures += 1
+                        continue
+                    samples.setdefault((method, space, n, name == "seed"), []).append(
+                        time.perf_counter() - t0)
+    cases = {}
+    for (method, space, n, seed), s in sorted(samples.items()):
+        label = f"{method:<9} {space:<5} {n:>4} samples, {'seed' if seed else 'random'}"
+        cases[label] = _stats(s[len(s) // (rounds + 1):] if len(s) > rounds else s)
+    notes = [f"{failures} plans refused (unreachable random task-space paths)"] if failures \
+        else []
+    return {"cases": cases, "notes": notes}
+
+
+def bench_quality(quick: bool = False) -> dict:
+    """Per method on the same waypoints and limits: duration, peak use of the limits, ISJ,
+    LDLJ, SPARC, planning time."""
+    from .laws import LAWS, METHODS
+    from .metrics import metrics, quality
+    from .planning import plan
+
+    sets = {"seed task motion": (SEED_TASK, "task"),
+            "4 task waypoints": (np.array([[0.15, 0.15, 0.35], [0.16, -0.05, 0.25],
+                                           [0.16, 0.05, 0.25], [0.05, -0.2, 0.35]]), "task"),
+            "seed joint motion": (np.stack([BENCH_QA, BENCH_QB]), "joint")}
+    rows = []
+    for label, (W, space) in sets.items():
+        for method in METHODS:
+            t0 = time.perf_counter()
+            traj = plan(method, W, space=space, samples=1000, via=LAWS[method].vias[-1])
+            seconds = time.perf_counter() - t0
+            m, q = metrics(traj), quality(traj)
+            rows.append({
+                "motion": label, "method": method, "duration": traj.duration,
+                "vel_pct": float(m.percent["vel"].max()), "acc_pct": float(m.percent["acc"].max()),
+                "jerk_pct": float(m.percent["jerk"].max()),
+                "impulsive": sorted({v.quantity for v in m.violations if v.impulsive}),
+                "continuity": m.continuity, "isj": q.isj, "ldlj": q.ldlj, "sparc": q.sparc,
+                "max_deviation_mm": 1e3 * q.max_deviation, "plan_ms": 1e3 * seconds})
+    return {"cases": {}, "quality": rows}
+
+
+SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "methods": bench_methods,
+            "quality": bench_quality, "oracles": bench_oracles, "app": bench_app}
 
 
 def machine() -> dict:
@@ -358,6 +452,60 @@ def run(sections: list[str] | None = None, quick: bool = False) -> dict:
             "sections": {name: SECTIONS[name](quick) for name in names}}
 
 
+def chart_svg(result: dict) -> str:
+    """A bar chart (SVG, no plotting library): median planning time per method, joint and
+    task space, 1000 samples, the seed's motions; and each method's duration on the seed's
+    task motion under the same limits."""
+    cases = result["sections"]["methods"]["cases"]
+    rows = result["sections"]["quality"]["quality"]
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    width, bar, gap, left = 760, 14, 14, 92
+    top = 40
+    height = top + len(methods) * (2 * bar + gap) + 40
+    def find(method, space):
+        for k, s in cases.items():
+            parts = k.split()
+            if parts[0] == method and parts[1] == space and parts[2] == "1000" and "seed" in k:
+                return s["median"] * 1e3
+        return float("nan")
+    times = {(m, sp): find(m, sp) for m in methods for sp in ("joint", "task")}
+    durations = {r["method"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
+    tmax = max(v for v in times.values() if v == v)
+    dmax = max(durations.values())
+    half = (width - left - 40) / 2
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+           'font-family="sans-serif" font-size="11">',
+           f'<rect width="{width}" height="{height}" fill="white"/>',
+           f'<text x="{left}" y="18" font-size="13">planning time, 1000 samples (ms, median)'
+           '</text>',
+           f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion '
+           '(s)</text>']
+    colors = {"joint": "#3182bd", "task": "#e6550d"}
+    for i, m in enumerate(methods):
+        y = top + i * (2 * bar + gap)
+        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{m}</text>')
+        for j, sp in enumerate(("joint", "task")):
+            v = times[(m, sp)]
+            w = 0 if v != v else (half - 40) * v / tmax
+            out.append(f'<rect x="{left}" y="{y + j * bar}" width="{w:.1f}" height="{bar - 2}" '
+                       f'fill="{colors[sp]}"/>')
+            out.append(f'<text x="{left + w + 4:.1f}" y="{y + j * bar + bar - 4}">{v:.2f}</text>')
+        d = durations.get(m, 0.0)
+        w = (half - 40) * d / dmax
+        x0 = left + half + 30
+        out.append(f'<rect x="{x0}" y="{y + bar / 2}" width="{w:.1f}" height="{bar}" '
+                   'fill="#31a354"/>')
+        out.append(f'<text x="{x0 + w + 4:.1f}" y="{y + bar + bar / 2 - 3}">{d:.3f}</text>')
+    y = height - 14
+    out.append(f'<rect x="{left}" y="{y - 9}" width="10" height="10" fill="{colors["joint"]}"/>'
+               f'<text x="{left + 14}" y="{y}">joint space (5 axes)</text>'
+               f'<rect x="{left + 140}" y="{y - 9}" width="10" height="10" '
+               f'fill="{colors["task"]}"/><text x="{left + 154}" y="{y}">task space (3 axes)'
+               '</text>')
+    out.append("</svg>")
+    return "\n".join(out)
+
+
 def _ms(s: float) -> str:
     return f"{s * 1e3:9.3f}"
 
@@ -369,7 +517,7 @@ def format_table(result: dict) -> str:
     for section, data in result["sections"].items():
         lines.append("")
         lines.append(f"[{section}]  times in ms: median  (p10 - p90)  worst, n runs")
-        width = max(len(k) for k in data["cases"])
+        width = max((len(k) for k in data["cases"]), default=0)
         for name, s in data["cases"].items():
             extra = ""
             if "solve_rate" in s:
@@ -379,6 +527,17 @@ def format_table(result: dict) -> str:
                          f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}")
         for note in data.get("notes", ()):
             lines.append(f"  note: {note}")
+        if "quality" in data:
+            lines.append("  per method, same waypoints and limits (as fast as they allow): "
+                         "duration s, peak % of vel/acc/jerk limits, ISJ, LDLJ, SPARC, "
+                         "deviation mm")
+            for r in data["quality"]:
+                imp = ("  impulsive " + "/".join(r["impulsive"])) if r["impulsive"] else ""
+                lines.append(
+                    f"    {r['motion']:<18} {r['method']:<9} {r['duration']:7.3f} s  "
+                    f"{r['vel_pct']:5.0f}/{r['acc_pct']:4.0f}/{r['jerk_pct']:5.0f} %  "
+                    f"ISJ {r['isj']:9.3g}  LDLJ {r['ldlj']:7.2f}  SPARC {r['sparc']:6.3f}  "
+                    f"{r['max_deviation_mm']:5.1f} mm{imp}")
         if "comparison" in data:
             lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
                          "the law, and vs the seed's figures")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from ..errors import WebvizError
 from ..kinematics import ik, tool_pose
 from ..laws import LAWS
 from ..limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits
-from ..metrics import Metrics, metrics
+from ..metrics import Metrics, metrics, quality
 from ..planning import PITCH_STEP, plan
 from ..trajectory import Trajectory
 
@@ -174,3 +174,58 @@ def summary_text(outcome: Outcome) -> str:
     traj = outcome.traj
     return (f"**{traj.method}**, {traj.space} space, via {outcome.via}: duration "
             f"**{traj.duration:.3f} s**, planned in {outcome.seconds * 1e3:.1f} ms")
+
+
+@dataclass(frozen=True)
+class CompareRow:
+    method: str
+    outcome: Outcome | None
+    error: str = ""
+
+
+def compare(arm: Arm, waypoints, settings: Settings, methods, q_start=None) -> list[CompareRow]:
+    """The same waypoints, limits and space with each of ``methods``; a failure is a row."""
+    rows = []
+    for method in methods:
+        try:
+            rows.append(CompareRow(method, compute(arm, waypoints, replace(settings,
+                                                                          method=method),
+                                                   q_start=q_start)))
+        except WebvizError as exc:
+            rows.append(CompareRow(method, None, str(exc)))
+    return rows
+
+
+def compare_table(rows: list[CompareRow]) -> str:
+    """HTML: duration, peak use of each limit, ISJ, LDLJ, SPARC and planning time per method."""
+    if not rows:
+        return "<p>Tick methods above to compare them on the current waypoints and limits.</p>"
+    head = ("<tr><th></th><th>method</th><th>T (s)</th><th>vel %</th><th>acc %</th>"
+            "<th>jerk %</th><th>ISJ</th><th>LDLJ</th><th>SPARC</th><th>ms</th></tr>")
+    body = []
+    for i, row in enumerate(rows):
+        swatch = f'<td style="color:{COMPARE_COLORS[i % len(COMPARE_COLORS)]}">■</td>'
+        if row.outcome is None:
+            body.append(f"<tr>{swatch}<td>{row.method}</td><td colspan=8 {RED}>"
+                        f"{row.error}</td></tr>")
+            continue
+        o = row.outcome
+        m, q = o.metrics, quality(o.traj)
+        cells = [f"{o.traj.duration:.3f}"]
+        for name in ("vel", "acc", "jerk"):
+            if m.impulsive[name].any():
+                cells.append(f"<span {RED}>∞</span>")
+            else:
+                pct = float(m.percent[name].max())
+                cells.append(f"<span {RED}>{pct:.0f}</span>" if pct > 100 + 1e-7
+                             else f"{pct:.0f}")
+        cells += [f"{q.isj:.3g}", f"{q.ldlj:.2f}", f"{q.sparc:.3f}", f"{o.seconds * 1e3:.1f}"]
+        body.append(f"<tr>{swatch}<td>{row.method}</td>" + "".join(f"<td>{c}</td>" for c in cells)
+                    + "</tr>")
+    return ('<table style="width:100%;font-size:0.8em;border-collapse:collapse">' + head
+            + "".join(body) + "</table><p style='font-size:0.75em'>∞: impulsive (a jump in "
+            "the derivative below). LDLJ, SPARC: closer to 0 is smoother.</p>")
+
+
+COMPARE_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
+                  "#e377c2", "#17becf")

@@ -154,6 +154,7 @@ class Session:
         self._arm_tab(tabs.add_tab("Arm", viser.Icon.ROBOT))
         self._plots_tab(tabs.add_tab("Plots", viser.Icon.CHART_DOTS))
         self._limits_tab(tabs.add_tab("Limits", viser.Icon.ALERT_TRIANGLE))
+        self._compare_tab(tabs.add_tab("Compare", viser.Icon.LAYOUT_COLUMNS))
 
     def _traj_tab(self, tab) -> None:
         gui = self.gui
@@ -250,6 +251,19 @@ class Session:
             self.w_violations = self.gui.add_html("")
             self.w_limiting = self.gui.add_markdown("")
 
+    def _compare_tab(self, tab) -> None:
+        self.compared: list = []  # model.CompareRow, in METHODS order
+        self._compare_paths: dict = {}
+        with tab:
+            self.gui.add_markdown("Compare methods on the current waypoints, space and "
+                                  "limits; their tool paths are drawn in the scene.")
+            self.w_compare = {}
+            for m in METHODS:
+                box = self.gui.add_checkbox(f"compare {m}", False)
+                box.on_update(lambda _: self._quiet or self.request_replan())
+                self.w_compare[m] = box
+            self.w_compare_table = self.gui.add_html(model.compare_table([]))
+
     # ------------------------------------------------------------------ settings
 
     def settings(self) -> model.Settings:
@@ -332,7 +346,31 @@ class Session:
             self.outcome = outcome
             self.play_t = min(self.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
+            methods = [m for m, box in self.w_compare.items() if box.value]
+        rows = model.compare(self.arm, points, settings, methods, q_start=q_start)
+        with self.lock:
+            self.compared = rows
+            self._show_comparison(rows)
         return outcome
+
+    def _show_comparison(self, rows) -> None:
+        with self.target.atomic():
+            self.w_compare_table.content = model.compare_table(rows)
+            shown = set()
+            for i, row in enumerate(rows):
+                if row.outcome is None:
+                    continue
+                tool = np.asarray(row.outcome.traj.tool)
+                pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
+                color = model.COMPARE_COLORS[i % len(model.COMPARE_COLORS)]
+                rgb = tuple(int(color[k:k + 2], 16) for k in (1, 3, 5))
+                self._compare_paths[row.method] = self.scene.add_line_segments(
+                    f"/compare/{row.method}", pts, colors=rgb, thickness=2.0,
+                    thickness_units="screen")
+                shown.add(row.method)
+            for method in list(self._compare_paths):
+                if method not in shown:
+                    self._compare_paths.pop(method).remove()
 
     def _show_outcome(self, outcome: model.Outcome, settings: model.Settings) -> None:
         traj = outcome.traj
