@@ -57,3 +57,22 @@ def test_ruff_is_clean():
     out = subprocess.run([ruff, "check", "webviz", "tests"], capture_output=True, text=True,
                          cwd=ROOT)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_bench_quick_runs_every_section_and_writes_a_chart(tmp_path):
+    import json
+
+    svg = tmp_path / "bench.svg"
+    out = run("-m", "webviz", "bench", "--quick", "--json", "--svg", str(svg), timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    result = json.loads(out.stdout)
+    assert set(result["sections"]) == {"kinematics", "laws", "methods", "quality", "oracles",
+                                       "app"}
+    assert result["machine"]["python"] and result["quick"] is True
+    methods = {k.split()[0] for k in result["sections"]["methods"]["cases"]}
+    import webviz
+
+    assert methods == set(webviz.METHODS)
+    rows = result["sections"]["quality"]["quality"]
+    assert {r["method"] for r in rows} == set(webviz.METHODS)
+    assert svg.read_text().startswith("<svg") and "quintic" in svg.read_text()

@@ -434,14 +434,36 @@ SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "methods": bench
 
 
 def machine() -> dict:
+    import os
+
     import scipy
 
+    from . import __version__
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next(line.split(":", 1)[1].strip() for line in fh
+                       if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    versions = {}
+    for name in ("viser", "ruckig", "toppra"):
+        try:
+            from importlib.metadata import version
+
+            versions[name] = version(name)
+        except Exception:
+            versions[name] = "not installed"
     return {
+        "webviz": __version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
+        **versions,
         "machine": platform.machine(),
-        "processor": platform.processor() or platform.machine(),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
         "system": f"{platform.system()} {platform.release()}",
     }
 
@@ -512,8 +534,10 @@ def _ms(s: float) -> str:
 
 def format_table(result: dict) -> str:
     m = result["machine"]
-    lines = [f"webviz bench on {m['system']} {m['machine']}, Python {m['python']}, "
-             f"numpy {m['numpy']}, scipy {m['scipy']}" + ("  (--quick)" if result["quick"] else "")]
+    lines = [f"webviz {m['webviz']} bench on {m['cpu']} ({m['cores']} cores), {m['system']} "
+             f"{m['machine']}" + ("  (--quick)" if result["quick"] else ""),
+             f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, viser "
+             f"{m['viser']}, ruckig {m['ruckig']}, toppra {m['toppra']}"]
     for section, data in result["sections"].items():
         lines.append("")
         lines.append(f"[{section}]  times in ms: median  (p10 - p90)  worst, n runs")

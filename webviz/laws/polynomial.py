@@ -108,9 +108,10 @@ def _build(n: int, spec: LawInput) -> Built:
     keys = ("v", "a", "j")[:m]
     given = {k: spec.boundary[k] for k in spec.boundary}
     rest_ends = not any(np.any(v != 0) for v in given.values())
+    via = "stop" if K == 2 else spec.via  # no interior waypoint: both modes are one motion
 
     def make(T: np.ndarray, total: float | None = None) -> PiecewisePoly:
-        if spec.via == "stop" and not given:  # rest at both ends: a_s = q0 e0 + dq * basis
+        if via == "stop" and not given:  # rest at both ends: a_s = q0 e0 + dq * basis
             basis = _inverse(n)[:, m + 1] / T[:, None] ** _POWERS[: n + 1]  # (S, n + 1)
             c = basis[:, :, None] * (q[1:] - q[:-1])[:, None, :]
             c[:, 0] += q[:-1]
@@ -118,7 +119,7 @@ def _build(n: int, spec: LawInput) -> Built:
         start = np.zeros((K - 1, m + 1, D))
         end = np.zeros((K - 1, m + 1, D))
         start[:, 0], end[:, 0] = q[:-1], q[1:]
-        if spec.via == "pass":
+        if via == "pass":
             cond = via_conditions(q, T, m)
             start[:, 1:], end[:, 1:] = cond[:-1], cond[1:]
         for order, key in enumerate(keys, start=1):
@@ -133,7 +134,7 @@ def _build(n: int, spec: LawInput) -> Built:
     T_min = rest_times(n, q[1:] - q[:-1], spec.limits)
     if spec.duration is not None:
         pp = make(split_duration(spec.duration, T_min), spec.duration)
-    elif spec.via == "stop" and rest_ends:
+    elif via == "stop" and rest_ends:
         pp = make(T_min)
     elif rest_ends:  # pass-through: the shape scales exactly with time
         pp = make(T_min)
