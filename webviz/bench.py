@@ -149,22 +149,21 @@ def bench_laws(quick: bool = False) -> dict:
     W = np.stack([q0, q1])
     rounds = 20 if quick else 200
     cases, rows = {}, []
+    classic = [m for m in METHODS if m in PLAIN]  # the laws a plain version exists for
     for n in (50, 1000):
         group = {}
-        for method in METHODS:
+        for method in classic:
             group[f"{method}, {n} samples"] = (
                 lambda m=method, n=n: plan(m, W, duration=T, samples=n))
-            if method in PLAIN:
-                group[f"plain numpy {method}, {n} samples"] = (
-                    lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
+            group[f"plain numpy {method}, {n} samples"] = (
+                lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
         timed = time_interleaved(group, rounds)
         cases.update(timed)
-        for method in METHODS:
+        for method in classic:
             ours = timed[f"{method}, {n} samples"]["median"]
             row = {"method": method, "samples": n, "webviz": ours}
-            if method in PLAIN:
-                row["plain"] = timed[f"plain numpy {method}, {n} samples"]["median"]
-                row["ratio_to_plain"] = ours / row["plain"]
+            row["plain"] = timed[f"plain numpy {method}, {n} samples"]["median"]
+            row["ratio_to_plain"] = ours / row["plain"]
             seed = (SEED_1000 if n == 1000 else SEED_50).get(method)
             if seed:
                 row["seed"] = seed
@@ -257,6 +256,14 @@ def bench_oracles(quick: bool = False) -> dict:
 
 def bench_app(quick: bool = False) -> dict:
     """Server-side replan latency, playback frame rate and (with chromium) page-ready time."""
+    import contextlib
+    import sys
+
+    with contextlib.redirect_stdout(sys.stderr):  # viser's banners: keep --json output clean
+        return _bench_app(quick)
+
+
+def _bench_app(quick: bool) -> dict:
     import shutil
 
     try:
