@@ -23,3 +23,14 @@ def random_q(arm, rng, n):
 def angle_diff(a, b):
     """Elementwise difference of angles, wrapped to [-pi, pi)."""
     return (np.asarray(a) - np.asarray(b) + np.pi) % (2 * np.pi) - np.pi
+
+
+def free_arm():
+    """The built-in arm with joint limits of +-10 rad: room for random or scaled joint
+    waypoints in tests of the laws (the kinematics are the built-in arm's)."""
+    from dataclasses import replace
+
+    arm = webviz.load_arm()
+    limits = np.array([[-10.0, 10.0]] * 5)
+    limits.setflags(write=False)
+    return replace(arm, limits=limits)

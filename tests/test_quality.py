@@ -6,6 +6,8 @@ import pytest
 import webviz
 from webviz.metrics import dimensionless_jerk, log_dimensionless_jerk, sparc
 
+from conftest import free_arm
+
 QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])
 QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
 
@@ -55,16 +57,6 @@ def test_ldlj_and_sparc_do_not_depend_on_amplitude_or_duration(method):
         assert T == pytest.approx(T0 * s, rel=1e-6)
         assert q.ldlj == pytest.approx(q0.ldlj, abs=1e-6), (k, s)
         assert q.sparc == pytest.approx(q0.sparc, abs=1e-6), (k, s)
-
-
-def free_arm():
-    """The built-in arm with joint limits wide enough for scaled joint waypoints."""
-    from dataclasses import replace
-
-    arm = webviz.load_arm()
-    limits = np.array([[-10.0, 10.0]] * 5)
-    limits.setflags(write=False)
-    return replace(arm, limits=limits)
 
 
 def test_path_lengths_and_the_deviation_from_straight_segments():

@@ -10,6 +10,8 @@ from webviz.laws import LAWS, LawInput
 from webviz.laws.scurve import fastest
 from webviz.limits import Limits
 
+from conftest import free_arm
+
 ruckig = pytest.importorskip("ruckig")
 
 GOLDEN = [  # ../shared/notes/references.md: ruckig 0.19.4, one axis from 0 to p
@@ -119,19 +121,9 @@ def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
         W = rng.uniform(-2, 2, (int(rng.integers(2, 5)), 5))
         lim = webviz.Limits(vel=tuple(rng.uniform(0.5, 5, 5)), acc=tuple(rng.uniform(1, 20, 5)),
                             jerk=float(rng.uniform(5, 500)))
-        s = webviz.plan("scurve", W, limits=lim, kind="joint", arm=_free_arm(), samples=10)
-        tr = webviz.plan("trapezoid", W, limits=lim, kind="joint", arm=_free_arm(), samples=10)
+        s = webviz.plan("scurve", W, limits=lim, kind="joint", arm=free_arm(), samples=10)
+        tr = webviz.plan("trapezoid", W, limits=lim, kind="joint", arm=free_arm(), samples=10)
         assert s.duration >= tr.duration * (1 - 1e-12)
-
-
-def _free_arm():
-    """The built-in arm with joint limits wide enough for random joint waypoints."""
-    from dataclasses import replace
-
-    arm = webviz.load_arm()
-    limits = np.array([[-10.0, 10.0]] * 5)
-    limits.setflags(write=False)
-    return replace(arm, limits=limits)
 
 
 def test_plan_api_cli_and_stop_only():

@@ -50,6 +50,21 @@ def split_duration(total: float, weights: np.ndarray) -> np.ndarray:
     return durations
 
 
+def limited_durations(T_min: np.ndarray, duration: float | None, method: str) -> np.ndarray:
+    """Segment durations for a law that keeps to its limits: the minimum times, or a given
+    total split in proportion to them (never below them); too short a total raises an
+    InfeasibleError that names the minimum."""
+    if duration is None:
+        return T_min
+    total = float(T_min.sum())
+    if duration < total * (1 - 1e-12):
+        raise InfeasibleError(f"duration = {duration:g} s is too short for {method} within "
+                              f"the limits: the minimum is {total:.6g} s")
+    T = np.maximum(split_duration(duration, T_min), T_min)
+    T[-1] = duration - T[:-1].sum()
+    return T
+
+
 def breakpoints(durations: np.ndarray, total: float | None = None) -> np.ndarray:
     x = np.empty(len(durations) + 1)
     x[0] = 0.0

@@ -27,9 +27,8 @@ import math
 
 import numpy as np
 
-from ..errors import InfeasibleError
 from ..ppoly import PiecewisePoly
-from ._base import Built, Law, LawInput, breakpoints, split_duration
+from ._base import Built, Law, LawInput, breakpoints, limited_durations
 
 
 def _accel_time(vp: float, a: float, j: float) -> tuple[float, float]:
@@ -99,16 +98,7 @@ def build(spec: LawInput) -> Built:
     D = q.shape[1]
     fast = [[fastest1(abs(row[i]), v[i], a[i], j[i]) for i in range(D)] for row in dq]
     T_min = np.array([max(f[0] for f in seg) for seg in fast])
-    if spec.duration is None:
-        T = T_min
-    else:
-        total = float(T_min.sum())
-        if spec.duration < total * (1 - 1e-12):
-            raise InfeasibleError(
-                f"duration = {spec.duration:g} s is too short for scurve within the limits: "
-                f"the minimum is {total:.6g} s")
-        T = np.maximum(split_duration(spec.duration, T_min), T_min)
-        T[-1] = spec.duration - T[:-1].sum()
+    T = limited_durations(T_min, spec.duration, "scurve")
     times = breakpoints(T, spec.duration)
     starts = times[:-1].tolist()
 

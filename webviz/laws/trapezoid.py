@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InfeasibleError
 from ..ppoly import PiecewisePoly
-from ._base import Built, Law, LawInput, breakpoints, split_duration
+from ._base import Built, Law, LawInput, breakpoints, limited_durations
 
 
 def min_times(dq: np.ndarray, vel: np.ndarray, acc: np.ndarray) -> np.ndarray:
@@ -33,17 +32,7 @@ def build(spec: LawInput) -> Built:
     vel, acc = spec.limits.vel, spec.limits.acc
     dq = q[1:] - q[:-1]
     T_axis = min_times(dq, vel, acc)
-    T_min = T_axis.max(axis=1)
-    if spec.duration is None:
-        T = T_min
-    else:
-        total_min = float(T_min.sum())
-        if spec.duration < total_min * (1 - 1e-12):
-            raise InfeasibleError(
-                f"duration = {spec.duration:g} s is too short for trapezoid within the limits: "
-                f"the minimum is {total_min:.6g} s")
-        T = np.maximum(split_duration(spec.duration, T_min), T_min)
-        T[-1] = spec.duration - T[:-1].sum()
+    T = limited_durations(T_axis.max(axis=1), spec.duration, "trapezoid")
     times = breakpoints(T, spec.duration)
     starts = times[:-1]
 
