@@ -188,10 +188,10 @@ def test_playback_animates_from_the_stored_trajectory(session):
 
 def test_infeasible_duration_notifies_and_keeps_the_previous_trajectory(session):
     session.w_method.value = "trapezoid"
+    session.w_duration.value = 0.05  # not used yet: "as fast as limits allow" is on
     settle(session)
     good = session.outcome
     session.w_fastest.value = False
-    session.w_duration.value = 0.05
     settle(session)
     assert session.outcome is good
     assert "too short for trapezoid" in session.rec.notes[-1][1]

@@ -30,7 +30,6 @@ from . import model
 DEG = 180.0 / math.pi
 START_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
 FPS = 40.0  # playback frame rate (frames per second)
-MAX_UPLOAD = 1_000_000
 
 
 def _wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -56,7 +55,7 @@ class Session:
         self.playing = False
         self.errors: list[str] = []  # every notification sent, newest last (tests read it)
         self.frames = 0  # playback frames drawn
-        self._quiet = 0  # >0 while we write widgets ourselves: their callbacks stay silent
+        self._local = threading.local()  # see _quiet
         self._closed = threading.Event()
         self._requested = 0
         self._planned = 0
@@ -72,6 +71,17 @@ class Session:
         self._player = threading.Thread(target=self._play_loop, daemon=True, name="webviz-play")
         self._player.start()
         self.request_replan()
+
+    @property
+    def _quiet(self) -> int:
+        """> 0 while this thread writes widgets itself: the callbacks those writes trigger
+        (synchronously, in this thread) stay silent. Per thread, so a user's event handled on
+        another thread at the same moment is never mistaken for our own write."""
+        return getattr(self._local, "quiet", 0)
+
+    @_quiet.setter
+    def _quiet(self, value: int) -> None:
+        self._local.quiet = value
 
     # ------------------------------------------------------------------ life cycle
 
@@ -496,11 +506,8 @@ class Session:
             self._quiet -= 1
 
     def upload(self, name: str, content: bytes) -> None:
-        """A waypoint file from the browser: tool positions, or joint angles (through FK)."""
-        if len(content) > MAX_UPLOAD:
-            self._error("Upload refused", f"{name} is {len(content):,} bytes; waypoint files "
-                        f"are at most {MAX_UPLOAD:,} bytes")
-            return
+        """A waypoint file from the browser (size-capped by ``parse_waypoints``): tool
+        positions, or joint angles (through FK)."""
         try:
             W, kind = parse_waypoints(content, name)
             if kind == "joint":
