@@ -212,6 +212,22 @@ def test_joint_sliders_and_pose_readout(session):
     assert "Tool: (" in session.w_pose.content
 
 
+def test_jogging_moves_the_tool_by_resolved_rate(session):
+    session.q = np.array([0.3, -0.3, 1.2, 0.5, 0.0])  # elbow well bent: far from singular
+    before = fk(session.arm, session.q)[:3, 3]
+    session.jog("z+")
+    after = fk(session.arm, session.q)[:3, 3]
+    np.testing.assert_allclose(after - before, [0.0, 0.0, 0.01], atol=5e-4)
+    session.jog("x-")
+    np.testing.assert_allclose(fk(session.arm, session.q)[:3, 3] - after, [-0.01, 0, 0],
+                               atol=5e-4)
+    assert session.arm.within_limits(session.q)
+    assert session.w_joints[0].value == pytest.approx(math.degrees(session.q[0]), abs=0.01)
+    session.q = np.array([0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
+    session.jog("z+")
+    assert "stopped short" in session.w_pose.content
+
+
 def test_ik_gizmo_follows_and_refuses_the_unreachable(session):
     session.w_ik.value = True
     T = tool_pose([0.2, 0.05, 0.25], -math.pi / 6, 0.0)

@@ -163,6 +163,14 @@ def _unreachable_point(arm: Arm, k: int, p: np.ndarray) -> UnreachableError:
     return UnreachableError(f"{where} is unreachable with any tool pitch within the joint limits")
 
 
+def pitch_grid_ik(arm: Arm, points: np.ndarray, roll: float = 0.0):
+    """(pitches (G,), IK solutions (G, K, 4, dof)) of tool positions (K, 3) at every pitch of
+    the grid (PITCH_STEP apart), NaN where a branch gives none."""
+    grid = np.arange(-math.pi, math.pi, PITCH_STEP)
+    P = np.broadcast_to(points[None], (len(grid),) + points.shape)
+    return grid, ik(arm, tool_pose(P, grid[:, None], roll))
+
+
 def pitch_candidates(arm: Arm, points: np.ndarray, pitch: float | None, roll: float,
                      prefer: float | None = None) -> list:
     """Pitches to try for tool-position waypoints, best first (see the module docstring);
@@ -176,9 +184,7 @@ def pitch_candidates(arm: Arm, points: np.ndarray, pitch: float | None, roll: fl
                 f"waypoints[{k}] = ({', '.join(f'{v:.4g}' for v in points[k])}) m is "
                 f"unreachable with pitch {math.degrees(pitch):.1f} deg")
         return [pitch]
-    grid = np.arange(-math.pi, math.pi, PITCH_STEP)
-    P = np.broadcast_to(points[None], (len(grid),) + points.shape)
-    S = ik(arm, tool_pose(P, grid[:, None], roll))  # (G, K, 4, dof)
+    grid, S = pitch_grid_ik(arm, points, roll)
     ok = ~np.isnan(S[..., 0])
     score = np.where(ok, _margin(arm, np.nan_to_num(S)), -1.0).max(axis=-1)  # (G, K)
     reachable = ok.any(axis=-1)  # (G, K)

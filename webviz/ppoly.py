@@ -247,28 +247,3 @@ def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
             x = np.where(np.isnan(x), np.nan, np.clip(xs - step, 0.0, 1.0))
         out[rows, :g] = x
     return out.reshape(m, D, d) * h[:, None, None]
-
-
-def merge_axes(parts: list[tuple[np.ndarray, np.ndarray]]) -> PiecewisePoly:
-    """One PiecewisePoly from per-axis (x, c) with different breakpoints (c: (m, n + 1))."""
-    n = max(c.shape[1] for _, c in parts) - 1
-    x_all = np.unique(np.concatenate([x for x, _ in parts]))
-    # drop breakpoints closer than rounding to their neighbour
-    keep = np.concatenate([[True], np.diff(x_all) > 1e-12 * max(1.0, abs(x_all[-1]))])
-    x_all = x_all[keep]
-    x_all[-1] = max(x[-1] for x, _ in parts)
-    m = len(x_all) - 1
-    out = np.zeros((m, n + 1, len(parts)))
-    binom = np.array([[math.comb(i, j) for i in range(n + 1)] for j in range(n + 1)])
-    starts = x_all[:-1]
-    for d, (x, c) in enumerate(parts):
-        c = np.pad(c, ((0, 0), (0, n + 1 - c.shape[1])))
-        src = np.clip(np.searchsorted(x, starts + 1e-15 * max(1.0, x[-1]), side="right") - 1,
-                      0, len(c) - 1)
-        delta = starts - x[src]  # shift from the source piece's origin
-        powers = delta[:, None] ** np.arange(n + 1)  # (m, n + 1)
-        # Taylor shift: c'_j = sum_i C(i, j) c_i delta^(i - j)
-        for j in range(n + 1):
-            i = np.arange(j, n + 1)
-            out[:, j, d] = np.sum(binom[j, i] * c[src][:, i] * powers[:, i - j], axis=1)
-    return PiecewisePoly(x_all, out)

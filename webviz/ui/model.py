@@ -16,11 +16,10 @@ import numpy as np
 
 from ..arm import Arm
 from ..errors import WebvizError
-from ..kinematics import ik, tool_pose
 from ..laws import LAWS
 from ..limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits
 from ..metrics import Metrics, metrics, quality
-from ..planning import PITCH_STEP, plan
+from ..planning import pitch_grid_ik, plan
 from ..trajectory import Trajectory
 
 QUANTITIES = ("pos", "vel", "acc", "jerk")
@@ -78,8 +77,7 @@ def reachable(arm: Arm, points) -> np.ndarray:
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(P) == 0:
         return np.zeros(0, dtype=bool)
-    grid = np.arange(-math.pi, math.pi, PITCH_STEP)
-    S = ik(arm, tool_pose(np.broadcast_to(P, (len(grid),) + P.shape), grid[:, None], 0.0))
+    _, S = pitch_grid_ik(arm, P)
     return (~np.isnan(S[..., 0])).any(axis=(0, 2))
 
 

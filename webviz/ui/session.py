@@ -23,7 +23,7 @@ from viser.extras import ViserUrdf
 from ..arm import Arm
 from ..errors import WebvizError
 from ..files import csv_bytes, parse_waypoints, sidecar_bytes, waypoints_text
-from ..kinematics import fk, ik, ik_numeric, tool_pose, tool_target
+from ..kinematics import fk, ik, ik_numeric, resolved_rate, tool_pose, tool_target
 from ..laws import METHODS
 from . import model
 
@@ -234,6 +234,8 @@ class Session:
                 s.on_update(lambda _: self._quiet or self.on_joint_sliders())
                 self.w_joints.append(s)
             self.w_pose = gui.add_markdown("")
+            jog = gui.add_button_group("Jog tool 1 cm", ("x-", "x+", "y-", "y+", "z-", "z+"))
+            jog.on_click(lambda e: self.jog(e.target.value))
             self.w_ik = gui.add_checkbox("IK target gizmo", False)
             self.w_numeric = gui.add_checkbox("Numerical IK", False)
             self.w_branch = gui.add_dropdown("IK solution", ("nearest",),
@@ -624,6 +626,28 @@ class Session:
             self.q = np.radians([s.value for s in self.w_joints])
             self._show_q(self.q)
             self._write_pose()
+
+    def jog(self, direction: str, step: float = 0.01) -> None:
+        """Move the tool 1 cm along a base axis by resolved rate (damped pseudo-inverse of the
+        position Jacobian), in small steps kept inside the joint limits."""
+        axis = {"x": 0, "y": 1, "z": 2}[direction[0]]
+        v = np.zeros(3)
+        v[axis] = step if direction[1] == "+" else -step
+        with self.lock:
+            self.playing = False
+            q = self.q.copy()
+            start = fk(self.arm, q)[:3, 3]
+            for _ in range(10):  # 10 sub-steps of 1 mm
+                q = np.clip(q + resolved_rate(self.arm, q, v / 10, damping=1e-3),
+                            self.arm.limits[:, 0], self.arm.limits[:, 1])
+            self.q = q
+            self._show_q(q)
+            self._set_joint_sliders(q)
+            self._write_pose()
+            moved = float((fk(self.arm, q)[:3, 3] - start) @ v) / step
+            if moved < 0.9 * step:
+                self.w_pose.content += (f"  \nJog stopped short ({1000 * moved:.1f} mm of "
+                                        f"{1000 * step:.0f}): a singularity or a joint limit.")
 
     def _write_pose(self) -> None:
         target = tool_target(fk(self.arm, self.q))
