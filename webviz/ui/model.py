@@ -181,10 +181,15 @@ class CompareRow:
     error: str = ""
 
 
-def compare(arm: Arm, waypoints, settings: Settings, methods, q_start=None) -> list[CompareRow]:
-    """The same waypoints, limits and space with each of ``methods``; a failure is a row."""
+def compare(arm: Arm, waypoints, settings: Settings, methods, q_start=None,
+            known: Outcome | None = None) -> list[CompareRow]:
+    """The same waypoints, limits and space with each of ``methods``; a failure is a row.
+    ``known``: an outcome already computed with ``settings`` (its method is not planned again)."""
     rows = []
     for method in methods:
+        if known is not None and method == settings.method:
+            rows.append(CompareRow(method, known))
+            continue
         try:
             rows.append(CompareRow(method, compute(arm, waypoints, replace(settings,
                                                                           method=method),

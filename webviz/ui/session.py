@@ -359,7 +359,8 @@ class Session:
             self.play_t = min(self.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
             methods = [m for m, box in self.w_compare.items() if box.value]
-        rows = model.compare(self.arm, points, settings, methods, q_start=q_start)
+        rows = model.compare(self.arm, points, settings, methods, q_start=q_start,
+                             known=outcome)
         with self.lock:
             self.compared = rows
             self._show_comparison(rows)
