@@ -82,6 +82,15 @@ class Metrics:
         return f"duration {self.duration:.4g} s; peak speed {parts}"
 
 
+def _jumps(traj: Trajectory, nu: int) -> np.ndarray:
+    """Jumps (time, axis, size) of the law's nu-th derivative, less rounding noise: a jump
+    below 1e-9 of that derivative's limit (for nu >= 1) is not a jump."""
+    jumps = traj.law.jumps(nu)
+    if nu >= 1 and len(jumps):
+        jumps = jumps[jumps[:, 2] > 1e-9 * traj.limits[nu][jumps[:, 1].astype(int)]]
+    return jumps
+
+
 def metrics(traj: Trajectory) -> Metrics:
     """Peaks, limit usage and violations of ``traj`` (exact, from its law)."""
     law = traj.law
@@ -93,10 +102,7 @@ def metrics(traj: Trajectory) -> Metrics:
         limit = traj.limits[order]
         if law is not None:
             value, when = law.peaks(order)
-            jumps = law.jumps(order - 1)
-            if order >= 2 and len(jumps):  # a jump below 1e-9 of the lower order's limit is noise
-                floor = 1e-9 * traj.limits[order - 1][jumps[:, 1].astype(int)]
-                jumps = jumps[jumps[:, 2] > floor]
+            jumps = _jumps(traj, order - 1)
         else:  # read from a file: the samples are all there is
             data = (traj.vel, traj.acc, traj.jerk)[order - 1]
             i = np.abs(data).argmax(axis=0)
@@ -105,9 +111,8 @@ def metrics(traj: Trajectory) -> Metrics:
         peak[name], peak_time[name] = value, when
         percent[name] = 100.0 * value / limit
         imp = np.zeros(D, dtype=bool)
-        if len(jumps):
-            if order - 1 < continuity:
-                continuity = order - 2
+        if len(jumps):  # the derivative below jumps: this one is an impulse
+            continuity = min(continuity, order - 2)
             imp[jumps[:, 1].astype(int)] = True
             for d in np.nonzero(imp)[0]:
                 t0 = float(jumps[jumps[:, 1] == d][0, 0])
@@ -117,7 +122,7 @@ def metrics(traj: Trajectory) -> Metrics:
         for d in np.nonzero(value > limit * (1 + RTOL))[0]:
             violations.append(Violation(name, traj.axis_names[d], int(d), float(when[d]),
                                         float(value[d]), float(limit[d])))
-    if law is not None and len(law.jumps(3)):
+    if law is not None and len(_jumps(traj, 3)):
         continuity = min(continuity, 2)
     joint_peak = joint_pct = None
     if traj.space == "task" and traj.arm is not None:

@@ -222,16 +222,12 @@ def _task_joints(arm: Arm, t, pos, vel, acc, jerk, pitches, roll, q_ref):
     first_failure = None
     for pitch in pitches:
         q, ok = ik_path(arm, pos, vel, acc, jerk, pitch, roll)
-        angles = q[0].copy()  # (4, N, dof)
-        for j in range(arm.dof):
-            if hi[j] - lo[j] >= 2 * np.pi - 1e-12:
-                continue  # full-turn joints: wrapped below
-            angles[..., j] = np.unwrap(angles[..., j], axis=-1)
-        for j in (0, 4):
-            a = np.unwrap(angles[..., j], axis=-1)
-            start = a[:, :1]
-            shift = np.round(((start - lo[j]) % (2 * np.pi) + lo[j] - start) / (2 * np.pi))
-            angles[..., j] = a + 2 * np.pi * shift
+        # every joint continuous along the path, starting at its representative within the
+        # limits (a full turn of 2 pi is the same angle, never a jump)
+        angles = np.unwrap(q[0], axis=1)  # (4 branches, N, dof)
+        start = angles[:, :1]
+        angles = angles + 2 * np.pi * np.round(((start - lo) % (2 * np.pi) + lo - start)
+                                               / (2 * np.pi))
         inside = np.all((angles >= lo - 1e-9) & (angles <= hi + 1e-9), axis=-1)  # (4, N)
         valid = ok & inside
         whole = valid.all(axis=1)

@@ -54,9 +54,9 @@ class Settings:
     fastest: bool = True
     duration: float = 2.0
     samples: int = 400
-    vel: float = 2 * math.pi
-    acc: float = 10.0
-    jerk: float = 100.0
+    vel: float = 2 * math.pi  # the built-in arm's URDF speed limit
+    acc: float = JOINT_DEFAULTS["acc"]
+    jerk: float = JOINT_DEFAULTS["jerk"]
     pitch: float | None = None  # rad; None: chosen
 
 

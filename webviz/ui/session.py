@@ -116,7 +116,7 @@ class Session:
         self.path_handle = None
         self.ik_gizmo = sc.add_transform_controls("/ik_target", scale=0.12, visible=False)
         self.ik_ball = sc.add_icosphere("/ik_target/ball", radius=0.012, color=(60, 140, 255))
-        self.ik_gizmo.on_update(self._on_ik_drag)
+        self.ik_gizmo.on_update(lambda _: self.solve_ik())
 
         @sc.on_click()
         def _(event) -> None:
@@ -673,9 +673,6 @@ class Session:
                 T = fk(self.arm, self.q)
                 self.ik_gizmo.position = T[:3, 3]
                 self.ik_gizmo.wxyz = _wxyz_from_matrix(T[:3, :3])
-
-    def _on_ik_drag(self, event) -> None:
-        self.solve_ik()
 
     def solve_ik(self) -> None:
         """Solve for the gizmo's pose (made holdable), show the arm there or say why not."""
