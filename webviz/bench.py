@@ -286,10 +286,9 @@ def _bench_app(quick: bool) -> dict:
         session.wait_idle()
         cases = {}
         for method in METHODS:
-            session._quiet += 1
-            session.w_method.value = method
-            session.w_via.value = "pass" if method in ("spline", "optimal") else "stop"
-            session._quiet -= 1
+            with session._silently():
+                session.w_method.value = method
+                session.w_via.value = "pass" if method in ("spline", "optimal") else "stop"
             cases.update(time_interleaved(
                 {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
                 3 if quick else 15, warmup=1))

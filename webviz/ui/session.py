@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -82,6 +83,15 @@ class Session:
     @_quiet.setter
     def _quiet(self, value: int) -> None:
         self._local.quiet = value
+
+    @contextmanager
+    def _silently(self):
+        """Write widgets without their callbacks reacting (see _quiet)."""
+        self._quiet += 1
+        try:
+            yield
+        finally:
+            self._quiet -= 1
 
     # ------------------------------------------------------------------ life cycle
 
@@ -308,13 +318,10 @@ class Session:
                                  "jerk": self.w_jerk.value / k_old}
             self._space = new
             lim = self._limits[new]
-            self._quiet += 1
-            try:
+            with self._silently():
                 for w, q in ((self.w_vel, "vel"), (self.w_acc, "acc"), (self.w_jerk, "jerk")):
                     w.label = f"{q[0]}max ({model.units(new, q)})"
                     w.value = round(lim[q] * k_new, 6)
-            finally:
-                self._quiet -= 1
         self.request_replan()
 
     # ------------------------------------------------------------------ planning
@@ -387,8 +394,7 @@ class Session:
 
     def _show_outcome(self, outcome: model.Outcome, settings: model.Settings) -> None:
         traj = outcome.traj
-        self._quiet += 1
-        try:
+        with self._silently():
             with self.target.atomic():
                 self.status.content = model.summary_text(outcome)
                 note = ""
@@ -410,8 +416,6 @@ class Session:
                 self.w_limiting.content = model.limiting_text(outcome)
                 self._draw_path(np.asarray(traj.tool))
                 self._show_time(self.play_t)
-        finally:
-            self._quiet -= 1
 
     @staticmethod
     def _series(labels, quantity) -> tuple:
@@ -499,14 +503,11 @@ class Session:
                         f"{'✓' if ok else '✗ unreachable'} |")
         if not self.waypoints:
             rows.append("| | no waypoints: click in the scene | | | |")
-        self._quiet += 1
-        try:
+        with self._silently():
             self.w_list.content = "\n".join(rows)
             options = tuple(str(i + 1) for i in range(len(self.waypoints))) or ("-",)
             self.w_pick.options = options
             self.w_pick.value = options[min(self.selected, len(options) - 1)]
-        finally:
-            self._quiet -= 1
 
     def upload(self, name: str, content: bytes) -> None:
         """A waypoint file from the browser (size-capped by ``parse_waypoints``): tool
@@ -611,11 +612,8 @@ class Session:
                         self.w_play.icon = viser.Icon.PLAYER_PLAY
                 try:
                     self._show_time(self.play_t)
-                    self._quiet += 1
-                    try:
+                    with self._silently():
                         self.w_time.value = min(self.play_t, self.w_time.max)
-                    finally:
-                        self._quiet -= 1
                 except Exception:  # the tab closed under us
                     return
 
@@ -658,12 +656,9 @@ class Session:
                                f"{math.degrees(float(target.roll)):.1f} deg")
 
     def _set_joint_sliders(self, q) -> None:
-        self._quiet += 1
-        try:
+        with self._silently():
             for s, v in zip(self.w_joints, q):
                 s.value = float(np.clip(round(math.degrees(v), 2), s.min, s.max))
-        finally:
-            self._quiet -= 1
 
     def on_ik_toggle(self) -> None:
         with self.lock:
@@ -688,15 +683,12 @@ class Session:
                 sols = result.q[None] if result.converged else np.zeros((0, self.arm.dof))
             else:
                 sols = ik(self.arm, T)
-            self._quiet += 1
-            try:
+            with self._silently():
                 labels = ("nearest",) + tuple(f"{i + 1}: " + ", ".join(
                     f"{math.degrees(v):.0f}" for v in s) for i, s in enumerate(sols))
                 keep = self.w_branch.value if self.w_branch.value in labels else "nearest"
                 self.w_branch.options = labels
                 self.w_branch.value = keep
-            finally:
-                self._quiet -= 1
             if len(sols) == 0:
                 self.ik_ball.color = (220, 40, 40)
                 self.w_ik_note.content = ("✗ **unreachable**: " + self._why_unreachable(T)
