@@ -96,7 +96,8 @@ class Session:
     # ------------------------------------------------------------------ life cycle
 
     def close(self) -> None:
-        self._closed.set()
+        with self.lock:  # after this, no thread of ours writes to the tab
+            self._closed.set()
         with self._cv:
             self._cv.notify_all()
 
@@ -362,6 +363,8 @@ class Session:
             self._error("Cannot plan", str(exc))
             return None
         with self.lock:
+            if self._closed.is_set():  # the tab went away while we planned
+                return None
             self.outcome = outcome
             self.play_t = min(self.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
@@ -369,6 +372,8 @@ class Session:
         rows = model.compare(self.arm, points, settings, methods, q_start=q_start,
                              known=outcome)
         with self.lock:
+            if self._closed.is_set():
+                return None
             self.compared = rows
             self._show_comparison(rows)
         return outcome
@@ -599,6 +604,8 @@ class Session:
                 next_frame = now
             dt, last = now - last, now
             with self.lock:
+                if self._closed.is_set():
+                    return
                 if not self.playing or self.outcome is None:
                     continue
                 T = self.outcome.traj.duration
