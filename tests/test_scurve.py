@@ -121,8 +121,9 @@ def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
         W = rng.uniform(-2, 2, (int(rng.integers(2, 5)), 5))
         lim = webviz.Limits(vel=tuple(rng.uniform(0.5, 5, 5)), acc=tuple(rng.uniform(1, 20, 5)),
                             jerk=float(rng.uniform(5, 500)))
-        s = webviz.plan("scurve", W, limits=lim, kind="joint", arm=free_arm(), samples=10)
-        tr = webviz.plan("trapezoid", W, limits=lim, kind="joint", arm=free_arm(), samples=10)
+        kw = dict(limits=lim, kind="joint", arm=free_arm(), samples=10, on_violation="report")
+        s = webviz.plan("scurve", W, **kw)
+        tr = webviz.plan("trapezoid", W, **kw)
         assert s.duration >= tr.duration * (1 - 1e-12)
 
 

@@ -31,14 +31,38 @@ class LawInput:
 
 
 @dataclass(frozen=True)
+class Option:
+    """A law's own option: its name, default, and what values it takes (``choices`` for a
+    word; ``minimum`` / ``maximum`` for a whole number)."""
+
+    name: str
+    default: object
+    help: str
+    choices: tuple[str, ...] = ()
+    minimum: int | None = None
+    maximum: int | None = None
+
+    def validate(self, value):
+        from .._checks import choice, whole
+
+        if self.choices:
+            return choice(self.name, value, self.choices)
+        return whole(self.name, value, self.minimum, self.maximum)
+
+
+@dataclass(frozen=True)
 class Law:
     name: str
     build: Callable[[LawInput], Built]
     vias: tuple[str, ...]  # waypoint modes offered; the first is the default
     boundary: tuple[str, ...]  # boundary derivatives a caller may set (subset of BOUNDARY_KEYS)
-    respects_limits: bool  # True: never exceeds vel/acc (and jerk, if it uses one)
+    respects_limits: bool  # True: never exceeds the limits it uses, whatever the duration
     summary: str
-    options: tuple[str, ...] = ()
+    options: tuple[Option, ...] = ()
+    uses: tuple[str, ...] = ("vel", "acc", "jerk")  # the planned limits that shape the law
+
+    def option(self, name: str) -> Option | None:
+        return next((o for o in self.options if o.name == name), None)
 
 
 def split_duration(total: float, weights: np.ndarray) -> np.ndarray:

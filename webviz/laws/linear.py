@@ -3,7 +3,9 @@
 The velocity jumps at every waypoint and at both ends, so the acceleration is impulsive there
 (a Dirac impulse; between waypoints it is exactly 0, and so is the jerk). The samples show
 a = 0; ``metrics`` reports the impulses. Only the velocity limit can be honoured:
-with ``duration=None`` each segment takes max_axis |dq| / vmax. ``via`` makes no difference.
+with ``duration=None`` each segment takes max_axis |dq| / vmax. It passes through its
+waypoints at constant speed and never rests there (``via="pass"`` only: a rest would need
+the velocity to drop to zero in no time, which is the same impulse).
 """
 
 from __future__ import annotations
@@ -27,5 +29,6 @@ def build(spec: LawInput) -> Built:
     return PiecewisePoly(x, c), x, {}
 
 
-LAW = Law(name="linear", build=build, vias=("stop", "pass"), boundary=(),
-          respects_limits=False, summary="constant velocity per segment; impulsive acceleration")
+LAW = Law(name="linear", build=build, vias=("pass",), boundary=(),
+          respects_limits=False, summary="constant velocity per segment; impulsive acceleration",
+          uses=("vel",))

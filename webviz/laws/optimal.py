@@ -26,9 +26,14 @@ limit, on any grid, beyond rounding (tested on 10,000-point grids).
 
 ``info["active"]`` tells what limits the motion on each grid interval: (t0, t1, quantity,
 axis) with quantity "vel" or "acc" (the axis whose constraint is tight, also while braking for
-one ahead). Options: ``grid`` (intervals, default 1000, at least 10), ``knots``. Only
-``via="pass"``
-(it never stops at interior waypoints; for stops use scurve or trapezoid).
+one ahead), kept only where that constraint is really in use (at least 99 % of its limit).
+Options: ``grid`` (intervals, default 1000, from 10 to 100,000), ``knots``. Only
+``via="pass"`` (it never stops at interior waypoints; for stops use scurve or trapezoid).
+
+The forward pass is projected onto the controllable sets at every step: riding the boundary of
+those sets, rounding would otherwise push it outside, step after step, and a fine grid would
+end far above the end's bound (then the final slow-down would make the whole motion slower).
+A finer grid therefore never makes the motion slower beyond the discretisation's own change.
 """
 
 from __future__ import annotations
@@ -38,11 +43,15 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import InfeasibleError, InvalidInputError
 from ..ppoly import PiecewisePoly
-from ._base import Built, Law, LawInput
-from .spline import _knots
+from ._base import Built, Law, LawInput, Option
+from .spline import KNOTS, _knots
 
 DEFAULT_GRID = 1000
 MIN_GRID = 10
+MAX_GRID = 100_000  # 10x this would take minutes and gigabytes
+ACTIVE = 0.99  # a constraint is named as limiting where it is used to at least this share
+GRID = Option("grid", DEFAULT_GRID, "grid intervals along the path", minimum=MIN_GRID,
+              maximum=MAX_GRID)
 
 
 def _path(q: np.ndarray, knots: str):
@@ -123,10 +132,8 @@ def _compose(spline: CubicSpline, s, x, u, dt):
 def build(spec: LawInput) -> Built:
     q = spec.waypoints
     vmax, amax = spec.limits.vel, spec.limits.acc
-    grid = spec.options.get("grid", DEFAULT_GRID)
-    if not isinstance(grid, (int, np.integer)) or isinstance(grid, bool) or grid < MIN_GRID:
-        raise InvalidInputError(f"grid = {grid!r} must be a whole number >= {MIN_GRID}")
-    knots, spline = _path(q, spec.options.get("knots", "chord"))
+    grid = GRID.validate(spec.options.get("grid", DEFAULT_GRID))
+    knots, spline = _path(q, spec.options.get("knots", KNOTS.default))
     s = _grid(knots, int(grid))
     d1, d2 = spline(s, 1), spline(s, 2)
     speed = np.linalg.norm(d1, axis=1)
@@ -210,6 +217,8 @@ def build(spec: LawInput) -> Built:
         else:  # the next point's own bound: its velocity limit (or an acceleration pair)
             active_axis[i] = -1
         xi = xi + h * ui
+        if xi > xhi[i + 1]:  # back onto the controllable set (rounding, see the docstring)
+            xi = xhi[i + 1]
         if xi < 0.0:
             xi = 0.0
         x[i + 1] = xi
@@ -218,7 +227,7 @@ def build(spec: LawInput) -> Built:
     # name the constraints: line k is axis k % D; -1 is the velocity bound ahead
     D = q.shape[1]
     active_axis = np.array(active_axis)
-    speed_axis = np.argmin(vmax / np.maximum(np.abs(d1[1:]), 1e-300), axis=1)
+    speed_axis = np.argmax(np.abs(d1[1:]) / vmax, axis=1)  # the axis whose speed binds
     on_speed = active_axis < 0
     active_kind = np.where(on_speed & (np.array(xhi[1:]) >= xv[1:] * (1 - 1e-9)), 0, 1)
     active_axis = np.where(on_speed, speed_axis, active_axis % D)
@@ -249,22 +258,41 @@ def build(spec: LawInput) -> Built:
     times = t[at_knots] * scale
     times[-1] = pp.duration
     t_scaled = t * scale
-    active = _intervals(t_scaled, active_kind, active_axis)
+    used = _usage(pp, active_kind, active_axis, vmax, amax) >= ACTIVE
+    active = _intervals(t_scaled, active_kind, active_axis, used)
     return pp, times, {"active": active, "grid": N, "slowdown": k}
 
 
-def _intervals(t, kind, axis):
-    """Merge consecutive grid intervals with the same active constraint."""
+def _usage(pp: PiecewisePoly, kind: np.ndarray, axis: np.ndarray, vmax, amax) -> np.ndarray:
+    """Per grid interval, the share of its named constraint's limit in use (at its ends)."""
+    h = np.diff(pp.x)
+    rows = np.arange(len(h))
+    out = np.zeros(len(h))
+    for k, nu, lim in ((0, 1, vmax), (1, 2, amax)):
+        dc = pp.derivative_coefficients(nu)[rows, :, axis]  # (N, d + 1) on each named axis
+        start = np.abs(dc[:, 0])
+        end = np.abs((dc * h[:, None] ** np.arange(dc.shape[1])).sum(axis=1))
+        out = np.where(kind == k, np.maximum(start, end) / lim[axis], out)
+    return out
+
+
+def _intervals(t, kind, axis, used):
+    """Merge consecutive grid intervals with the same constraint in use (others dropped)."""
     out = []
-    start = 0
-    for i in range(1, len(kind) + 1):
-        if i == len(kind) or kind[i] != kind[start] or axis[i] != axis[start]:
+    start = None
+    for i in range(len(kind) + 1):
+        same = (start is not None and i < len(kind) and used[i] and kind[i] == kind[start]
+                and axis[i] == axis[start])
+        if start is not None and not same:
             out.append((float(t[start]), float(t[i]), ("vel", "acc")[kind[start]],
                         int(axis[start])))
+            start = None
+        if start is None and i < len(kind) and used[i]:
             start = i
     return tuple(out)
 
 
 LAW = Law(name="optimal", build=build, vias=("pass",), boundary=(), respects_limits=True,
           summary="time-optimal along the spline path (TOPP-RA), within vel/acc limits",
-          options=("grid",))
+          options=(GRID, KNOTS),
+          uses=("vel", "acc"))

@@ -46,7 +46,8 @@ def fastest1(d: float, v: float, a: float, j: float) -> tuple[float, float]:
     if v * _accel_time(v, a, j)[0] <= d:
         vp = v  # the cruise speed is reached
     else:
-        vp = 0.5 * (math.sqrt((a * a / j) ** 2 + 4.0 * a * d) - a * a / j)
+        k = a * a / j  # vp^2 + k vp - a d = 0, the positive root without cancellation
+        vp = 2.0 * a * d / (math.sqrt(k * k + 4.0 * a * d) + k)
         if vp * j < a * a:  # nor the acceleration limit
             vp = (d * d * j / 4.0) ** (1.0 / 3.0)
     return _accel_time(vp, a, j)[0] + d / vp, vp
@@ -57,26 +58,42 @@ fastest = np.vectorize(fastest1, otypes=[float, float])
 
 
 def peak_for_time(d: float, T: float, a: float, j: float, vp_fast: float) -> float:
-    """The peak velocity that makes a move of length d take exactly T (>= its minimum)."""
-    # acceleration limit reached: vp^2 - a (T - a/j) vp + a d = 0, the smaller root
+    """The peak velocity that makes a move of length d take exactly T (>= its minimum).
+
+    Both cases are solved without cancellation, so that a tiny move over a long time (1e-6 rad
+    in an hour) still ends on its waypoint to rounding.
+    """
+    # acceleration limit reached: vp^2 - b vp + a d = 0 with b = a (T - a/j), the smaller root
     b = a * (T - a / j)
-    vp = 0.5 * (b - math.sqrt(max(b * b - 4.0 * a * d, 0.0)))
-    if vp * j >= a * a:
-        return min(vp, vp_fast)
-    # not reached: with y = sqrt(vp), y^3 + B y^2 + C = 0 (B = -T sqrt(j) / 2, C = d sqrt(j) / 2);
-    # f(0) = C > 0, so the smallest positive root is where T(vp) meets T (trigonometric form)
+    disc = b * b - 4.0 * a * d
+    if b > 0.0 and disc >= -1e-12 * b * b:  # else no profile of this kind takes T
+        vp = 2.0 * a * d / (b + math.sqrt(max(disc, 0.0)))
+        if vp * j >= a * a:
+            return min(vp, vp_fast)
+    # not reached: T = 2 sqrt(vp / j) + d / vp. With y = sqrt(vp), f(y) = y^3 - B y^2 + C = 0,
+    # B = T sqrt(j) / 2, C = d sqrt(j) / 2: f(0) = C > 0 and f falls on (0, 2B/3), so the
+    # smallest positive root is there; safeguarded Newton from the small-root estimate
     sj = math.sqrt(j)
-    B, C = -0.5 * T * sj, 0.5 * d * sj
-    p = -B * B / 3.0
-    qq = 2.0 * B**3 / 27.0 + C
-    r = 2.0 * math.sqrt(-p / 3.0)
-    phi = math.acos(min(1.0, max(-1.0, 3.0 * qq / (p * r)))) / 3.0
-    roots = [r * math.cos(phi - 2.0 * math.pi * k / 3.0) - B / 3.0 for k in range(3)]
-    y = min((z for z in roots if z > 0), default=math.sqrt(vp_fast))
-    for _ in range(2):  # polish with Newton's method on the cubic
-        fp = (3.0 * y + 2.0 * B) * y
-        if fp != 0.0:
-            y -= ((y + B) * y * y + C) / fp
+    B, C = 0.5 * T * sj, 0.5 * d * sj
+    lo, hi = 0.0, 2.0 * B / 3.0
+    if hi * hi * (hi - B) + C >= 0.0:
+        return vp_fast  # no slower profile of this kind: the fastest one
+    y = min(max(math.sqrt(C / B), lo), hi)
+    for _ in range(200):
+        f = y * y * (y - B) + C
+        if f > 0.0:
+            lo = y
+        else:
+            hi = y
+        fp = y * (3.0 * y - 2.0 * B)
+        step = f / fp if fp != 0.0 else 0.0
+        nxt = y - step
+        if not lo < nxt < hi:
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - y) <= 1e-16 * y or hi - lo <= 4e-16 * hi:
+            y = nxt
+            break
+        y = nxt
     return min(y * y, vp_fast)
 
 

@@ -18,7 +18,12 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import InvalidInputError
 from ..ppoly import PiecewisePoly
-from ._base import Built, Law, LawInput, fastest_by_search, limit_factor
+from ._base import Built, Law, LawInput, Option, fastest_by_search, limit_factor
+
+BC = Option("bc", "clamped", "end conditions: rest at both ends (clamped) or zero "
+            "acceleration there (natural)", choices=("clamped", "natural"))
+KNOTS = Option("knots", "chord", "knot spacing: by chord length or uniform",
+               choices=("chord", "uniform"))
 
 
 def _knots(q: np.ndarray, kind: str) -> np.ndarray:
@@ -33,13 +38,11 @@ def _knots(q: np.ndarray, kind: str) -> np.ndarray:
 
 def build(spec: LawInput) -> Built:
     q = spec.waypoints
-    bc = spec.options.get("bc", "clamped")
-    if bc not in ("clamped", "natural"):
-        raise InvalidInputError(f"bc = {bc!r} must be 'clamped' or 'natural'")
+    bc = spec.options.get("bc", BC.default)
     if bc == "natural" and spec.boundary:
         raise InvalidInputError("a natural spline sets its own end velocities; "
                                 "give v0 / v1 with bc='clamped'")
-    u = _knots(q, spec.options.get("knots", "chord"))
+    u = _knots(q, spec.options.get("knots", KNOTS.default))
     zero = np.zeros(q.shape[1])
     v0, v1 = spec.boundary.get("v0", zero), spec.boundary.get("v1", zero)
 
@@ -64,4 +67,4 @@ def build(spec: LawInput) -> Built:
 
 LAW = Law(name="spline", build=build, vias=("pass",), boundary=("v0", "v1"),
           respects_limits=False, summary="C2 cubic spline through all waypoints",
-          options=("bc", "knots"))
+          options=(BC, KNOTS))

@@ -68,4 +68,5 @@ def build(spec: LawInput) -> Built:
 
 
 LAW = Law(name="trapezoid", build=build, vias=("stop",), boundary=(), respects_limits=True,
-          summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits")
+          summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits",
+          uses=("vel", "acc"))
