@@ -75,7 +75,10 @@ def test_starts_from_q0(arm):
     ({"T": np.zeros(2), "position_only": True}, "a pose .* or a position"),
     ({"T": [0.1, np.nan, 0.2], "position_only": True}, r"T\[1\] = nan"),
     ({"T": np.eye(4), "q0": [0, 0, np.inf, 0, 0]}, r"q0\[2\] = inf"),
-    ({"T": np.eye(4), "tol": 0}, "tol = 0 must be > 0"),
+    ({"T": np.eye(4), "tol": 0}, "tol = 0.0 must be > 0"),
+    ({"T": np.eye(4), "restarts": "x"}, "restarts = 'x' must be a whole number, not a str"),
+    ({"T": np.eye(4), "max_iterations": 2.5}, "max_iterations = 2.5 must be a whole number"),
+    ({"T": np.eye(4), "seed": True}, "seed = True must be a whole number, not a boolean"),
 ])
 def test_bad_input(arm, kwargs, message):
     with pytest.raises(webviz.InvalidInputError, match=message):

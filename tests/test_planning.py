@@ -64,8 +64,7 @@ def test_as_fast_as_the_limits_allow(method):
     """duration=None: within every limit the law honours, and one of them is reached."""
     lim = webviz.Limits(vel=(2.0, 3.0, 1.0, 2.5, 4.0), acc=5.0, jerk=40.0)
     W = [QA, QB, 0.5 * (QA + QB) + 0.3]
-    via = "pass" if method == "spline" else "stop"
-    traj = webviz.plan(method, W, limits=lim, via=via)
+    traj = webviz.plan(method, W, limits=lim)
     m = webviz.metrics(traj)
     orders = {"linear": ["vel"], "trapezoid": ["vel", "acc"]}.get(method, ["vel", "acc", "jerk"])
     usage = max(m.percent[q].max() for q in orders)
@@ -75,8 +74,8 @@ def test_as_fast_as_the_limits_allow(method):
 
 @pytest.mark.parametrize("method", CLASSIC)
 def test_a_given_duration_is_honoured_exactly(method):
-    via = "pass" if method == "spline" else "stop"
-    traj = webviz.plan(method, [QA, QB, QA + 0.1], duration=2.345, via=via, samples=77)
+    traj = webviz.plan(method, [QA, QB, QA + 0.1], duration=2.345, samples=77,
+                       on_violation="report")
     assert traj.duration == 2.345 and traj.t[-1] == 2.345 and traj.t[0] == 0.0
     assert len(traj.t) == 77 and np.all(np.diff(traj.t) > 0)
     assert np.abs(traj.pos[-1] - (QA + 0.1)).max() < 1e-12
@@ -89,7 +88,10 @@ def test_trapezoid_too_short_names_the_minimum():
 
 
 def test_polynomials_keep_a_short_duration_and_metrics_flag_it():
-    traj = webviz.plan("quintic", [QA, QB], duration=0.2)
+    with pytest.raises(webviz.LimitError, match=r"exceeds its limit .* \(\d+ violations in "
+                       "all; on_violation='report' returns the trajectory with them\\)"):
+        webviz.plan("quintic", [QA, QB], duration=0.2)
+    traj = webviz.plan("quintic", [QA, QB], duration=0.2, on_violation="report")
     assert traj.duration == 0.2
     m = webviz.metrics(traj)
     assert m.exceeded and any(v.quantity == "vel" and not v.impulsive for v in m.violations)
@@ -109,7 +111,7 @@ def test_pass_does_not_stop_and_stop_does():
 
 def test_boundary_velocities_can_be_given():
     v0 = np.array([0.5, 0.0, -0.2, 0.0, 0.1])
-    traj = webviz.plan("quintic", [QA, QB], duration=1.5, v0=v0, a1=0.3)
+    traj = webviz.plan("quintic", [QA, QB], duration=1.5, v0=v0, a1=0.3, on_violation="report")
     np.testing.assert_allclose(traj.vel[0], v0, atol=1e-12)
     np.testing.assert_allclose(traj.acc[-1], 0.3, atol=1e-9)
     fast = webviz.plan("quintic", [QA, QB], v0=v0)
@@ -122,8 +124,7 @@ def test_boundary_velocities_can_be_given():
 @pytest.mark.parametrize("method", ALL)
 def test_task_space_joints_follow_the_tool_exactly(method):
     W = [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]
-    via = "pass" if method in ("spline", "optimal") else "stop"
-    traj = webviz.plan(method, W, space="task", samples=2001, via=via)
+    traj = webviz.plan(method, W, space="task", samples=2001)
     assert traj.axis_names == ("x", "y", "z") and traj.q.shape == (2001, 5)
     T = fk(traj.arm, traj.q)
     assert np.abs(T[:, :3, 3] - traj.pos).max() < 1e-12  # IK at every sample
@@ -148,9 +149,11 @@ def test_task_space_joints_follow_the_tool_exactly(method):
 
 def test_task_space_path_through_the_base_axis_is_refused_with_its_time():
     W = [[0.25, 0.0, 0.15], [-0.25, 0.0, 0.15]]  # the straight line crosses the base axis
-    with pytest.raises(webviz.UnreachableError, match=r"unreachable at t = [0-9.]+ s, "
-                       r"position \(.*\) m"):
-        webviz.plan("quintic", W, space="task", pitch=0.0, samples=101)
+    for samples in (2, 101, 20001):
+        with pytest.raises(webviz.SingularityError, match=r"the tool crosses the base axis at "
+                           r"t = 0.9375 s, \(0, 0, 0.15\) m: base_yaw would need unbounded "
+                           "speed"):
+            webviz.plan("quintic", W, space="task", pitch=0.0, samples=samples)
 
 
 def test_joint_space_from_positions_picks_the_nearest_branch():
@@ -184,10 +187,10 @@ NASTY = yaml.safe_load((DATA / "nasty_cases.yaml").read_text())
 @pytest.mark.parametrize("case", NASTY, ids=[c["name"] for c in NASTY])
 @pytest.mark.parametrize("method", ALL)
 def test_nasty_cases(case, method):
-    via = "pass" if method in ("spline", "optimal") else "stop"
-    kwargs = dict(space=case["space"], via=via, samples=400)
-    if "error" in case:
-        with pytest.raises(webviz.WebvizError, match=case["error"]):
+    kwargs = dict(space=case["space"], samples=400)
+    error = case.get("error_for", {}).get(method, case.get("error"))
+    if error:
+        with pytest.raises(webviz.WebvizError, match=error):
             webviz.plan(method, case["waypoints"], **kwargs)
         return
     traj = webviz.plan(method, case["waypoints"], **kwargs)
@@ -195,9 +198,7 @@ def test_nasty_cases(case, method):
     assert np.isfinite(traj.pos).all() and np.isfinite(traj.q).all()
     assert np.isfinite(traj.q_vel).all() and np.isfinite(traj.q_jerk).all()
     assert np.abs(traj.pos[[0, -1]] - W[[0, -1]]).max() <= 1e-9
-    m = webviz.metrics(traj)
-    for v in m.violations:
-        assert v.impulsive or (method == "optimal" and v.quantity == "jerk"), v.describe()
+    assert not webviz.metrics(traj).violations  # plan() would have raised
 
 
 @pytest.mark.parametrize("kwargs, message", [
@@ -210,9 +211,15 @@ def test_nasty_cases(case, method):
     ({"samples": 1}, "samples = 1 must be >= 2"),
     ({"samples": 2.5}, "samples = 2.5 must be a whole number"),
     ({"samples": 10**8}, "samples = 100000000 is too many"),
+    ({"samples": "200"}, "samples = '200' must be a whole number, not a str"),
+    ({"samples": True}, "samples = True must be a whole number, not a boolean"),
+    ({"duration": "2"}, "duration = '2' must be a number of seconds, not a str"),
+    ({"duration": 1e-300}, r"duration = 1e-300 s is outside the supported range \[1e-06, "
+                           r"1e\+06\] s"),
+    ({"duration": 1e300}, "is outside the supported range"),
     ({"duration": 0}, r"duration = 0.0 must be > 0"),
     ({"duration": -1}, r"duration = -1.0 must be > 0"),
-    ({"duration": float("nan")}, r"duration = nan must be > 0"),
+    ({"duration": float("nan")}, r"duration = nan must be finite"),
     ({"limits": webviz.Limits(vel=(1, 1, -1.0, 1, 1))}, r"vmax\[2\] = -1.0 must be > 0"),
     ({"limits": webviz.Limits(acc=0)}, r"amax\[0\] = 0.0 must be > 0"),
     ({"limits": webviz.Limits(jerk=(1, 2))}, "jmax must be one number or 5"),
@@ -221,6 +228,21 @@ def test_nasty_cases(case, method):
     ({"via": "fly"}, "via = 'fly' must be 'stop' or 'pass'"),
     ({"kind": "position"}, "position waypoints need 3 columns, got 5"),
     ({"pitch": np.inf}, "pitch = inf must be finite"),
+    ({"pitch": [0.1, 0.2]}, r"pitch = \[0.1, 0.2\] must be a number of radians, not a list"),
+    ({"arm": "arm5"}, "arm must be a webviz.Arm .* got str 'arm5'"),
+    ({"grid": 100}, r"grid is not an option of quintic \(it takes: none\); grid belongs to "
+                    "optimal"),
+    ({"gird": 100}, "plan\\(\\) has no argument 'gird'"),
+    ({"waypoints": [[0.0] * 5, [0.1, True, 0, 0, 0]]}, r"waypoints\[1, 1\] = True must be a "
+                                                       "number, not a boolean"),
+    ({"waypoints": [[0.0] * 5, [0.1, 0, 1e-13, 0, 0], [0.1, 0, 0, 0, 0]]},
+     r"waypoints\[2\] is 1e-13 rad from waypoints\[1\], closer than 1e-09 rad"),
+    ({"limits": webviz.Limits(vel=1e-300)}, r"vmax\[0\] = 1e-300 is outside the supported "
+                                            r"range \[1e-06, 1e\+09\]"),
+    ({"limits": webviz.Limits(jerk=1e300)}, "jmax.* is outside the supported range"),
+    ({"limits": webviz.Limits(acc="2")}, "amax must be an array of numbers, got '2'"),
+    ({"joint_limits": webviz.Limits(acc=-1.0)}, r"joint amax\[0\] = -1.0 must be > 0"),
+    ({"on_violation": "warn"}, "on_violation = 'warn' must be 'raise' or 'report'"),
 ])
 def test_bad_input_is_named(kwargs, message):
     args = {"waypoints": [QA, QB], **kwargs}
@@ -249,6 +271,6 @@ def test_trajectory_is_frozen_and_evaluable(arm):
 
 
 def test_speed_is_linear_in_samples_and_huge_grids_work():
-    traj = webviz.plan("quintic", [QA, QB], samples=1_000_000, duration=1.0)
-    assert traj.pos.shape == (1_000_000, 5) and traj.t[-1] == 1.0
+    traj = webviz.plan("quintic", [QA, QB], samples=1_000_000, duration=2.0)
+    assert traj.pos.shape == (1_000_000, 5) and traj.t[-1] == 2.0
     assert np.abs(traj.pos[-1] - QB).max() < 1e-12

@@ -2,9 +2,13 @@
 
 from .arm import Arm as Arm
 from .arm import load_arm as load_arm
+from .check import Report as Report
+from .check import check as check
 from .errors import InfeasibleError as InfeasibleError
 from .errors import InvalidInputError as InvalidInputError
+from .errors import LimitError as LimitError
 from .errors import NotConvergedError as NotConvergedError
+from .errors import SingularityError as SingularityError
 from .errors import UnreachableError as UnreachableError
 from .errors import WebvizError as WebvizError
 from .files import read_csv as read_csv
@@ -28,5 +32,7 @@ from .metrics import metrics as metrics
 from .metrics import quality as quality
 from .planning import plan as plan
 from .trajectory import Trajectory as Trajectory
+from .verdict import Verdict as Verdict
+from .verdict import Violation as Violation
 
 __version__ = "0.1.0"

@@ -38,7 +38,9 @@ class Arm:
 
     ``limits`` is (dof, 2) [lower, upper]; ``vel_limits`` (dof,) is the URDF's joint speed limit.
     ``dh`` is the standard DH table, one row [theta_offset, d, a, alpha] per joint:
-    joint i's DH angle is ``q[i] + dh[i, 0]``.
+    joint i's DH angle is ``q[i] + dh[i, 0]``. ``link_names`` are the chain's links, base
+    first, tool last; ``moving_frames`` (name, height at q = 0) those whose frame origin can
+    move up or down (above the shoulder; the tool centre point last): the ground check's list.
     """
 
     name: str
@@ -50,6 +52,8 @@ class Arm:
     base_link: str
     tool_link: str
     dh: np.ndarray = field(repr=False)
+    link_names: tuple[str, ...] = ()
+    moving_frames: tuple[tuple[str, float], ...] = ()
 
     @property
     def dof(self) -> int:
@@ -81,6 +85,9 @@ def load_arm(path: str | Path | None = None, *, tool_link: str = "tool") -> Arm:
     """
     import yourdfpy  # URDF parsing only
 
+    if path is not None and not isinstance(path, (str, Path)):
+        raise InvalidInputError(f"path must be a URDF file path, got {type(path).__name__} "
+                                f"{path!r}")
     urdf_path = default_urdf() if path is None else Path(path)
     if not urdf_path.exists():
         raise InvalidInputError(f"URDF file '{urdf_path}' does not exist")
@@ -106,10 +113,11 @@ def load_arm(path: str | Path | None = None, *, tool_link: str = "tool") -> Arm:
 
     # Joint frames at q = 0, in the base frame.
     T = np.eye(4)
-    points, axes = [], []
+    points, axes, frames = [], [], []
     for joint in chain:
         origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
         T = T @ origin
+        frames.append((joint.child, T[:3, 3].copy()))
         if joint.type != "fixed":
             axis = np.asarray(joint.axis if joint.axis is not None else (1, 0, 0), dtype=float)
             axes.append(T[:3, :3] @ (axis / np.linalg.norm(axis)))
@@ -126,6 +134,11 @@ def load_arm(path: str | Path | None = None, *, tool_link: str = "tool") -> Arm:
             raise InvalidInputError(
                 f"'{urdf_path}': {what} is at {np.round(pt, 9).tolist()} at q = 0, "
                 "expected on the base z axis")
+    for name, pt in frames:
+        if abs(pt[0]) > _GEOMETRY_TOL or abs(pt[1]) > _GEOMETRY_TOL:
+            raise InvalidInputError(f"'{urdf_path}': link '{name}' is at "
+                                    f"{np.round(pt, 9).tolist()} at q = 0, expected on the "
+                                    "base z axis")
     if np.abs(T[:3, :3] - np.eye(3)).max() > _GEOMETRY_TOL:
         raise InvalidInputError(
             f"'{urdf_path}': link '{tool_link}' must be parallel to the base frame at q = 0")
@@ -168,6 +181,9 @@ def load_arm(path: str | Path | None = None, *, tool_link: str = "tool") -> Arm:
         base_link=chain[0].parent,
         tool_link=tool_link,
         dh=_readonly(dh),
+        link_names=(chain[0].parent, *(name for name, _ in frames)),
+        moving_frames=tuple((name, round(float(pt[2]), 12)) for name, pt in frames
+                            if pt[2] > l1 + _GEOMETRY_TOL),
     )
 
 

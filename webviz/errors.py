@@ -23,3 +23,20 @@ class UnreachableError(InfeasibleError):
 
 class NotConvergedError(WebvizError):
     """An iterative solver stopped without meeting its tolerance."""
+
+
+class LimitError(InfeasibleError):
+    """A planned motion breaks a limit of the robot or of the plan somewhere along it.
+
+    ``violations`` lists every excess (``webviz.verdict.Violation``), ``trajectory`` is the
+    motion that breaks them (``plan(..., on_violation="report")`` returns it instead).
+    """
+
+    def __init__(self, message: str, violations=(), trajectory=None):
+        super().__init__(message)
+        self.violations = tuple(violations)
+        self.trajectory = trajectory
+
+
+class SingularityError(InfeasibleError):
+    """A motion that would need unbounded joint speed: it passes through a singularity."""

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import first_non_number
 from .errors import InvalidInputError
 from .limits import ResolvedLimits
 from .trajectory import TASK_AXES, Trajectory, frozen
@@ -63,8 +64,14 @@ def csv_bytes(traj: Trajectory) -> bytes:
 
 def sidecar(traj: Trajectory) -> dict:
     from . import __version__
+    from .laws import LAWS
 
     options = {k: v for k, v in traj.options.items() if v is not None and k != "duration"}
+    law = LAWS.get(traj.method)
+    own = [o.name for o in law.options] if law is not None else []
+    verdict = traj.verdict
+    robot = {} if verdict is None else {
+        q: (None if v is None else v.tolist()) for q, v in verdict.joint_limits.items()}
     arguments = {
         "method": traj.method,
         "waypoints": traj.waypoints.tolist(),
@@ -73,12 +80,13 @@ def sidecar(traj: Trajectory) -> dict:
         "duration": traj.options.get("duration"),  # None: as fast as the limits allow
         "samples": traj.samples,
         "limits": traj.limits.as_dict(),
+        "joint_limits": robot,
         "via": traj.via,
-        **{k: options[k] for k in ("pitch", "roll", "bc", "knots", "grid") if k in options},
+        **{k: options[k] for k in ("pitch", "roll", *own) if k in options},
     }
     if traj.space == "task":
         arguments["q_start"] = traj.q[0].tolist()
-    return {
+    out = {
         "webviz": __version__,
         "method": traj.method,
         "space": traj.space,
@@ -89,11 +97,25 @@ def sidecar(traj: Trajectory) -> dict:
         "joint_names": list(traj.joint_names),
         "units": "SI: s, m or rad and their derivatives",
         "limits": traj.limits.as_dict(),
+        "joint_limits": robot,
         "waypoints": traj.waypoints.tolist(),
         "waypoint_times": traj.waypoint_times.tolist(),
         "options": options,
         "plan_arguments": arguments,
     }
+    if verdict is not None:
+        out["verdict"] = {
+            "checked": list(verdict.checked),
+            "violations": [{"quantity": v.quantity, "axis": v.axis, "t0": v.t0, "t1": v.t1,
+                            "time": v.time, "value": _json_number(v.value), "limit": v.limit,
+                            "unit": v.unit, "text": v.describe()}
+                           for v in verdict.violations],
+        }
+    return out
+
+
+def _json_number(x: float):
+    return "inf" if x == float("inf") else x
 
 
 def sidecar_bytes(traj: Trajectory) -> bytes:
@@ -230,11 +252,17 @@ def parse_waypoints(text: str | bytes, name: str) -> tuple[np.ndarray, str]:
     else:
         raise InvalidInputError(f"{name}: unknown waypoint format {suffix or '(none)'!r}; "
                                 "use .yml/.yaml, .json or .csv")
+    bad = first_non_number(rows)
+    if bad is not None and len(bad[0]) == 2:  # YAML true is not 1.0, "0.2" is not 0.2
+        (k, j), item = bad
+        raise InvalidInputError(f"{name}: waypoint {k} value {j} is {item!r}, not a number")
     try:
-        W = np.array(rows, dtype=float)
+        W = np.array(rows, dtype=float) if bad is None else None
     except (TypeError, ValueError):
+        W = None
+    if W is None:
         raise InvalidInputError(f"{name}: every waypoint must be a list of numbers, "
-                                "all of the same length") from None
+                                "all of the same length")
     if W.ndim != 2:
         raise InvalidInputError(f"{name}: every waypoint must be a list of numbers, "
                                 "all of the same length")

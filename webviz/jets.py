@@ -1,85 +1,145 @@
-"""Truncated Taylor arithmetic in time: values with their first three derivatives.
+"""Truncated Taylor arithmetic in time, to any order.
 
-A jet is a tuple (f, f', f'', f''') of equal-shape arrays. Pushing the tool's position,
-velocity, acceleration and jerk through the closed-form inverse kinematics with these
-operations gives the joints' exact derivatives (no finite differences), which is how webviz
-turns a task-space trajectory into joint trajectories with consistent derivatives.
+A jet of order K is an array ``u`` of shape (K + 1, ...) holding the normalised Taylor
+coefficients of a function of time at some instant: ``u[n] = f^(n)(t) / n!``. The trailing axes
+are anything (samples, joints, branches) and broadcast as numpy does. Pushing the tool path's
+coefficients through the closed-form inverse kinematics (or the joints' through the forward
+kinematics) with these operations gives exact derivatives of any order: no finite differences.
+Products are Cauchy products; quotients, square roots, sines and inverse trigonometric
+functions use the standard recurrences (e.g. Griewank & Walther, *Evaluating Derivatives*,
+2008, ch. 13).
+
+``derivatives(u)`` turns coefficients into the derivatives themselves (times n!).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-Jet = tuple  # (f, f1, f2, f3)
+
+def order(u: np.ndarray) -> int:
+    return len(u) - 1
 
 
-def const(value, like) -> Jet:
-    z = np.zeros_like(like)
-    return (z + value, z, z, z)
+def const(value, like: np.ndarray) -> np.ndarray:
+    """The jet of a constant, shaped like ``like``."""
+    out = np.zeros_like(like)
+    out[0] = value
+    return out
 
 
-def add(u: Jet, v: Jet) -> Jet:
-    return tuple(a + b for a, b in zip(u, v))
+def derivatives(u: np.ndarray) -> np.ndarray:
+    """f, f', f'', ... from the normalised coefficients (multiplies u[n] by n!)."""
+    f = np.array([math.factorial(n) for n in range(len(u))], dtype=float)
+    return u * f.reshape((-1,) + (1,) * (u.ndim - 1))
 
 
-def sub(u: Jet, v: Jet) -> Jet:
-    return tuple(a - b for a, b in zip(u, v))
+def from_derivatives(d: np.ndarray) -> np.ndarray:
+    """The normalised coefficients from f, f', f'', ... (divides d[n] by n!)."""
+    f = np.array([1.0 / math.factorial(n) for n in range(len(d))])
+    return d * f.reshape((-1,) + (1,) * (d.ndim - 1))
 
 
-def scale(u: Jet, k) -> Jet:
-    return tuple(k * a for a in u)
+def shifted(u: np.ndarray, k) -> np.ndarray:
+    """u + k (a constant)."""
+    out = u.copy()
+    out[0] = out[0] + k
+    return out
 
 
-def shift(u: Jet, k) -> Jet:
-    return (u[0] + k, u[1], u[2], u[3])
+def mul(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The product jet: w[n] = sum_i u[i] v[n - i]."""
+    K = min(len(u), len(v)) - 1
+    w = u[0] * v[: K + 1]
+    for i in range(1, K + 1):
+        w[i:] += u[i] * v[: K + 1 - i]
+    return w
 
 
-def mul(u: Jet, v: Jet) -> Jet:
-    u0, u1, u2, u3 = u
-    v0, v1, v2, v3 = v
-    return (u0 * v0, u1 * v0 + u0 * v1, u2 * v0 + 2 * u1 * v1 + u0 * v2,
-            u3 * v0 + 3 * u2 * v1 + 3 * u1 * v2 + u0 * v3)
+def square(u: np.ndarray) -> np.ndarray:
+    return mul(u, u)
 
 
-def div(u: Jet, v: Jet) -> Jet:
-    u0, u1, u2, u3 = u
-    v0, v1, v2, v3 = v
-    w0 = u0 / v0
-    w1 = (u1 - w0 * v1) / v0
-    w2 = (u2 - 2 * w1 * v1 - w0 * v2) / v0
-    w3 = (u3 - 3 * w2 * v1 - 3 * w1 * v2 - w0 * v3) / v0
-    return (w0, w1, w2, w3)
+def div(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The quotient jet u / v (v[0] != 0)."""
+    K = min(len(u), len(v)) - 1
+    w = np.empty(np.broadcast_shapes(u[: K + 1].shape, v[: K + 1].shape))
+    inv = 1.0 / v[0]
+    w[0] = u[0] * inv
+    for n in range(1, K + 1):
+        acc = u[n] - v[1] * w[n - 1]
+        for i in range(2, n + 1):
+            acc = acc - v[i] * w[n - i]
+        w[n] = acc * inv
+    return w
 
 
-def _chain(g0, g1, g2, g3, u: Jet) -> Jet:
-    """Faa di Bruno to third order: derivatives of g(u(t)) from g's derivatives at u."""
-    _, u1, u2, u3 = u
-    return (g0, g1 * u1, g2 * u1 * u1 + g1 * u2, g3 * u1**3 + 3 * g2 * u1 * u2 + g1 * u3)
+def sqrt(u: np.ndarray) -> np.ndarray:
+    """The square-root jet (u[0] > 0 for finite derivatives)."""
+    K = len(u) - 1
+    w = np.empty_like(u)
+    w[0] = np.sqrt(u[0])
+    inv = 0.5 / w[0]
+    for n in range(1, K + 1):
+        acc = u[n].copy()
+        for i in range(1, n):
+            acc -= w[i] * w[n - i]
+        w[n] = acc * inv
+    return w
 
 
-def sqrt(u: Jet) -> Jet:
-    r = np.sqrt(u[0])
-    return _chain(r, 0.5 / r, -0.25 / (r * u[0]), 0.375 / (r * u[0] * u[0]), u)
+def diff(u: np.ndarray) -> np.ndarray:
+    """The jet (one order lower) of the time derivative."""
+    n = np.arange(1, len(u), dtype=float).reshape((-1,) + (1,) * (u.ndim - 1))
+    return u[1:] * n
 
 
-def acos(u: Jet) -> Jet:
-    x = u[0]
-    w = 1.0 - x * x
-    s = np.sqrt(w)
-    return _chain(np.arccos(x), -1.0 / s, -x / (w * s), -(1.0 + 2.0 * x * x) / (w * w * s), u)
+def _integrate(du: np.ndarray, value) -> np.ndarray:
+    """The jet whose derivative is ``du`` and whose value is ``value``."""
+    n = np.arange(1, len(du) + 1, dtype=float).reshape((-1,) + (1,) * (du.ndim - 1))
+    out = np.empty((len(du) + 1,) + du.shape[1:])
+    out[0] = value
+    out[1:] = du / n
+    return out
 
 
-def atan2(y: Jet, x: Jet) -> Jet:
-    """theta = atan2(y, x); theta' = (x y' - y x') / (x^2 + y^2), differentiated twice more."""
-    y0, y1, y2, y3 = y
-    x0, x1, x2, x3 = x
-    n0 = x0 * y1 - y0 * x1
-    n1 = x0 * y2 - y0 * x2
-    n2 = x1 * y2 + x0 * y3 - y1 * x2 - y0 * x3
-    m0 = x0 * x0 + y0 * y0
-    m1 = 2 * (x0 * x1 + y0 * y1)
-    m2 = 2 * (x1 * x1 + x0 * x2 + y1 * y1 + y0 * y2)
-    d0 = n0 / m0
-    d1 = (n1 - d0 * m1) / m0
-    d2 = (n2 - 2 * d1 * m1 - d0 * m2) / m0
-    return (np.arctan2(y0, x0), d0, d1, d2)
+def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """theta = atan2(y, x), from theta' = (x y' - y x') / (x^2 + y^2)."""
+    K = min(len(x), len(y)) - 1
+    x, y = np.broadcast_arrays(x[: K + 1], y[: K + 1])
+    if K == 0:
+        return np.arctan2(y, x)
+    num = mul(x[:K], diff(y)) - mul(y[:K], diff(x))
+    den = mul(x[:K], x[:K]) + mul(y[:K], y[:K])
+    return _integrate(div(num, den), np.arctan2(y[0], x[0]))
+
+
+def acos(x: np.ndarray) -> np.ndarray:
+    """theta = acos(x), from theta' = -x' / sqrt(1 - x^2) (|x[0]| < 1)."""
+    K = len(x) - 1
+    if K == 0:
+        return np.arccos(x)
+    w = sqrt(shifted(-mul(x[:K], x[:K]), 1.0))
+    return _integrate(-div(diff(x), w), np.arccos(x[0]))
+
+
+def sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(sin x, cos x) as jets: s' = c x', c' = -s x'."""
+    K = len(x) - 1
+    s, c = np.empty_like(x), np.empty_like(x)
+    s[0], c[0] = np.sin(x[0]), np.cos(x[0])
+    kx = diff(x)  # kx[k - 1] = k x[k]
+    for n in range(1, K + 1):
+        ds = kx[0] * c[n - 1]
+        dc = kx[0] * s[n - 1]
+        for k in range(2, n + 1):
+            ds = ds + kx[k - 1] * c[n - k]
+            dc = dc + kx[k - 1] * s[n - k]
+        s[n], c[n] = ds / n, -dc / n
+    return s, c
+
+
+def cos(x: np.ndarray) -> np.ndarray:
+    return sin_cos(x)[1]

@@ -25,9 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._checks import finite_array
+from ._checks import finite_array, number, positive, whole
 from .arm import Arm
-from .errors import InvalidInputError, NotConvergedError
+from .errors import InfeasibleError, InvalidInputError, NotConvergedError
 
 TAU = 2.0 * math.pi
 RIGID_TOL = 1e-9  # how far from a rigid transform an input pose may be
@@ -355,6 +355,7 @@ def ik(arm: Arm, T, *, tol: float = POSE_TOL) -> np.ndarray:
     combination gives no (new) solution: ``ok = ~np.isnan(sols[..., 0])``.
     """
     T = _pose(T)
+    tol = positive("tol", tol)
     flat = T.reshape(-1, 4, 4)
     q, valid = _ik_slots(arm, flat, tol)
     if T.ndim == 2:
@@ -515,8 +516,10 @@ def ik_numeric(
         if T.shape != (4, 4):
             raise InvalidInputError(f"T must be one pose of shape (4, 4), got shape {T.shape}")
         target, Rt = T[:3, 3], T[:3, :3].tolist()
-    if not tol > 0:
-        raise InvalidInputError(f"tol = {tol} must be > 0")
+    tol = positive("tol", tol)
+    max_iterations = whole("max_iterations", max_iterations, 1, 100_000)
+    restarts = whole("restarts", restarts, 0, 100_000)
+    seed = whole("seed", seed, 0)
     lo_a, hi_a = arm.limits[:, 0], arm.limits[:, 1]
     lo, hi = lo_a.tolist(), hi_a.tolist()
     full_turn = [h - low >= TAU - 1e-12 for low, h in zip(lo, hi)]
@@ -607,70 +610,141 @@ def resolved_rate(arm: Arm, q, twist, *, damping: float = 1e-3) -> np.ndarray:
     twist = finite_array("twist", twist)
     if twist.shape[-1:] not in ((6,), (3,)):
         raise InvalidInputError(f"twist must have shape (..., 6) or (..., 3), got {twist.shape}")
-    if not damping >= 0:
+    damping = number("damping", damping)
+    if damping < 0:
         raise InvalidInputError(f"damping = {damping} must be >= 0")
     J = jacobian(arm, q)[..., : twist.shape[-1], :]
     Jt = np.swapaxes(J, -1, -2)
     rows, cols = J.shape[-2:]
     # the same damped inverse, solved in the smaller space (exact at damping 0 for full rank)
-    if rows > cols:
-        A = Jt @ J + damping**2 * np.eye(cols)
-        return np.linalg.solve(A, (Jt @ twist[..., None]))[..., 0]
-    A = J @ Jt + damping**2 * np.eye(rows)
-    return (Jt @ np.linalg.solve(A, twist[..., None]))[..., 0]
+    try:
+        if rows > cols:
+            A = Jt @ J + damping**2 * np.eye(cols)
+            return np.linalg.solve(A, (Jt @ twist[..., None]))[..., 0]
+        A = J @ Jt + damping**2 * np.eye(rows)
+        return (Jt @ np.linalg.solve(A, twist[..., None]))[..., 0]
+    except np.linalg.LinAlgError:
+        raise InfeasibleError(
+            "the Jacobian is singular at this configuration (the arm is at a singularity): "
+            "no joint velocity gives this tool velocity; use damping > 0") from None
 
 
-# ----------------------------------------------------------------------------- IK along a path
+# ----------------------------------------------------------------------------- along a motion
 
 
-def ik_path(arm: Arm, pos, vel, acc, jerk, pitch: float, roll: float):
-    """Joint angles and their first three time derivatives along a tool path.
+def ik_jets(arm: Arm, P: np.ndarray, pitch: float, roll: float, branches=(0, 1, 2, 3)):
+    """The closed-form IK along a tool path, as Taylor jets of any order.
 
-    The tool centre point follows ``pos`` (N, 3) with the given time derivatives (each (N, 3));
-    the approach pitch and the roll (see ``ToolTarget``) stay constant. The closed-form IK is
-    evaluated with Taylor jets (``webviz.jets``), so the joint derivatives are exact.
-
-    Returns ``(q, ok)``: q (4, 4, N, 5) indexed [derivative order, branch, sample, joint] and
-    ok (4, N), whether each branch reaches each sample (within reach, off singularities, finite
-    derivatives; joint limits are not checked here). Branches: q1 toward the tool's azimuth
-    (0, 1) or opposite (2, 3); elbow q3 >= 0 (0, 2) or <= 0 (1, 3).
+    ``P`` (K + 1, n, 3): normalised Taylor coefficients of the tool centre point at n instants
+    (``webviz.jets``); the approach pitch and the roll (see ``ToolTarget``) stay constant.
+    Returns ``(q, c, rho2)``: q (K + 1, n, len(branches), dof), the joints on each of the
+    ``branches`` (slots of ``BRANCHES``: q1 toward the tool's azimuth or opposite, elbow
+    q3 >= 0 or <= 0); c (K + 1, n, 1), the
+    cosine of the elbow angle (the tool is within reach where |c| < 1, the elbow stretched or
+    folded at |c| = 1); rho2 (K + 1, n, 1), the tool's squared distance from the base axis (q1
+    is undefined where it vanishes). Joint limits are not applied; angles are not unwrapped.
     """
     from . import jets as J
 
     l1, l2, l3, l4, l5 = arm.lengths
     L = l4 + l5
     cp, sp = math.cos(pitch), math.sin(pitch)
-    jet = [tuple(np.asarray(a, dtype=float)[:, i] for a in (pos, vel, acc, jerk))
-           for i in range(3)]
-    px, py, pz = jet
-    rho2 = J.add(J.mul(px, px), J.mul(py, py))
-    n = len(px[0])
-    on_axis = rho2[0] <= 1e-18
-    rho = J.sqrt(J.add(rho2, J.const(np.where(on_axis, 1.0, 0.0), px[0])))
-    psi = J.atan2(py, px)
-    r = J.shift(rho, -L * cp)  # the wrist's radial coordinate along the tool's azimuth
-    s = J.shift(pz, -L * sp - l1)
-    c = J.scale(J.shift(J.add(J.mul(r, r), J.mul(s, s)), -(l2 * l2 + l3 * l3)),
-                1.0 / (2 * l2 * l3))
-    reach = np.abs(c[0]) < 1.0
-    c_safe = (np.where(reach, c[0], 0.0),) + tuple(np.where(reach, d, 0.0) for d in c[1:])
-    q3 = J.acos(c_safe)
-    sin3 = J.sqrt(J.sub(J.const(1.0, px[0]), J.mul(c_safe, c_safe)))
-    beta = J.atan2(J.scale(sin3, l3), J.shift(J.scale(c_safe, l3), l2))
+    px, py, pz = P[..., 0], P[..., 1], P[..., 2]
+    rho2 = J.mul(px, px) + J.mul(py, py)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = J.sqrt(rho2)
+        r = J.shifted(rho, -L * cp)  # the wrist's radial coordinate along the tool's azimuth
+        s = J.shifted(pz, -(L * sp + l1))
+        c = J.shifted(J.mul(r, r) + J.mul(s, s), -(l2 * l2 + l3 * l3)) / (2 * l2 * l3)
+        q3 = J.acos(c)
+        sin3 = J.sqrt(J.shifted(-J.mul(c, c), 1.0))
+        # the four angles in one go: azimuth psi, beta, gamma front, gamma back
+        ys = np.stack([py, l3 * sin3, r, -r], axis=-1)
+        xs = np.stack([px, J.shifted(l3 * c, l2), s, s], axis=-1)
+        angles = J.atan2(ys, xs)
+        psi, beta = angles[..., 0], angles[..., 1]
+        q = np.empty(P.shape[:2] + (len(branches), 5))
+        for slot, branch in enumerate(branches):
+            back, e = branch // 2, 1.0 - 2.0 * (branch % 2)
+            gamma = angles[..., 2 + back]
+            phi2 = gamma - e * beta
+            phi4 = math.atan2(-cp if back else cp, sp)
+            q[:, :, slot, 0] = psi
+            q[0, :, slot, 0] += math.pi * back
+            q[:, :, slot, 1] = -phi2
+            q[:, :, slot, 2] = e * q3
+            q[:, :, slot, 3] = phi2 + e * q3
+            q[0, :, slot, 3] -= phi4
+            q[:, :, slot, 4] = 0.0
+            q[0, :, slot, 4] = roll - math.pi * back
+    return q, c[..., None], rho2[..., None]
 
-    q = np.empty((4, 4, n, 5))
-    for branch, (back, e) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
-        rb = J.scale(r, -1.0 if back else 1.0)
-        gamma = J.atan2(rb, s)
-        phi2 = J.sub(gamma, J.scale(beta, e))
-        phi4 = math.atan2(-cp if back else cp, sp)
-        q4 = J.shift(J.add(phi2, J.scale(q3, e)), -phi4)
-        for order in range(4):
-            q[order, branch, :, 0] = psi[order] + (math.pi * back if order == 0 else 0.0)
-            q[order, branch, :, 1] = -phi2[order]
-            q[order, branch, :, 2] = e * q3[order]
-            q[order, branch, :, 3] = q4[order]
-            q[order, branch, :, 4] = (roll - math.pi * back) if order == 0 else 0.0
-    finite = np.isfinite(q).all(axis=(0, 3))
-    ok = finite & (reach & ~on_axis)[None, :]
-    return q, ok
+
+def frame_heights(arm: Arm, q: np.ndarray, frames=None) -> np.ndarray:
+    """Heights z (m) of the link frames that can move vertically, as jets.
+
+    ``q`` (K + 1, ..., dof) joint jets; returns (K + 1, ..., F): for each frame of
+    ``arm.moving_frames`` (the chain's link frames above the shoulder, in chain order, the tool
+    centre point last), or of its indices ``frames``, its height as the joints move.
+    """
+    from . import jets as J
+
+    c = J.cos(plane_angles(q))
+    cos = [c[..., 0], c[..., 1], c[..., 2]]
+    l1, l2, l3, _, _ = arm.lengths
+    knee = (l1, l1 + l2, l1 + l2 + l3)
+    base = (np.zeros_like(cos[0]), l2 * cos[0], l2 * cos[0] + l3 * cos[1])
+    out = []
+    chosen = arm.moving_frames if frames is None else [arm.moving_frames[i] for i in frames]
+    for _, z0 in chosen:
+        seg = 0 if z0 <= knee[1] else (1 if z0 <= knee[2] else 2)
+        z = base[seg] + (z0 - knee[seg]) * cos[seg]
+        z = z.copy()
+        z[0] += l1
+        out.append(z)
+    return np.stack(out, axis=-1)
+
+
+def plane_angles(q: np.ndarray) -> np.ndarray:
+    """The arm plane's angles (phi2, phi3, phi4) from the vertical, (..., 3), of joint values
+    q (..., dof); linear in q, so this maps joint polynomials' coefficients too."""
+    phi2 = -q[..., 1]
+    phi3 = phi2 + q[..., 2]
+    return np.stack([phi2, phi3, phi3 - q[..., 3]], axis=-1)
+
+
+def frame_height_bounds(arm: Arm, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Lower bounds (..., F) of the heights of ``arm.moving_frames`` while the plane angles
+    (``plane_angles``) stay within [lo, hi] (..., 3): interval arithmetic, exact for the worst
+    case of each segment."""
+    k = np.ceil((lo - math.pi) / TAU)  # the first odd multiple of pi at or above lo
+    cmin = np.where(math.pi + TAU * k <= hi, -1.0, np.minimum(np.cos(lo), np.cos(hi)))
+    l1, l2, l3, _, _ = arm.lengths
+    knee = (l1, l1 + l2, l1 + l2 + l3)
+    base = (0.0, l2 * cmin[..., 0], l2 * cmin[..., 0] + l3 * cmin[..., 1])
+    out = []
+    for _, z0 in arm.moving_frames:
+        seg = 0 if z0 <= knee[1] else (1 if z0 <= knee[2] else 2)
+        out.append(l1 + base[seg] + (z0 - knee[seg]) * cmin[..., seg])
+    return np.stack(out, axis=-1)
+
+
+def tool_frame_heights(arm: Arm, pitch: float):
+    """How each of ``arm.moving_frames`` moves vertically along a task-space path at a constant
+    tool pitch: (offsets, lows, rest). A frame at or beyond the wrist is rigid with the tool:
+    its height is the tool's z minus ``offsets[i]`` (a polynomial of time when the tool's path
+    is). A frame on the upper arm is never lower than ``lows[i]`` (the shoulder height minus its
+    distance from the shoulder). ``rest``: the indices of the others, which need the IK.
+    """
+    l1, l2, l3, l4, l5 = arm.lengths
+    knee = (l1, l1 + l2, l1 + l2 + l3)
+    sp = math.sin(pitch)
+    offsets, lows, rest = {}, {}, []
+    for i, (_, z0) in enumerate(arm.moving_frames):
+        if z0 >= knee[2] - 1e-12:
+            offsets[i] = (l4 + l5 - (z0 - knee[2])) * sp
+        elif z0 <= knee[1] + 1e-12 and l1 - (z0 - l1) >= 0.0:
+            lows[i] = l1 - (z0 - l1)
+        else:
+            rest.append(i)
+    return offsets, lows, rest

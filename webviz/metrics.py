@@ -23,42 +23,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from .trajectory import Trajectory
+from .verdict import Violation, sort_violations
 
 QUANTITIES = ("vel", "acc", "jerk")
 RTOL = 1e-9  # a peak counts as over its limit beyond this relative margin
-
-
-@dataclass(frozen=True)
-class Violation:
-    quantity: str  # "vel", "acc" or "jerk"
-    axis: str
-    index: int
-    time: float  # s
-    value: float  # |value| at that time; inf for an impulse
-    limit: float
-
-    @property
-    def impulsive(self) -> bool:
-        return self.value == float("inf")
-
-    def describe(self) -> str:
-        what = {"vel": "velocity", "acc": "acceleration", "jerk": "jerk"}[self.quantity]
-        if self.impulsive:
-            return f"{self.axis} {what} is impulsive at t = {self.time:.4g} s"
-        return (f"{self.axis} {what} {self.value:.4g} exceeds its limit {self.limit:.4g} "
-                f"({100 * self.value / self.limit:.1f} %) at t = {self.time:.4g} s")
+STILL = 1e-12  # a jump in position below this (rad or m) is rounding, never an impulse
 
 
 @dataclass(frozen=True, eq=False)
 class Metrics:
-    """Per-axis peaks (exact) and their share of the limits, in the planned space.
+    """Per-axis peaks (exact) and their share of the limits, in the planned space, and the
+    verdict's violations.
 
     ``peak[q]``, ``peak_time[q]``, ``percent[q]`` are (D,) arrays for q in vel / acc / jerk
-    (finite parts; impulses are in ``impulsive[q]``, a (D,) bool array, and in
-    ``violations``). ``continuity`` is the highest derivative order that is continuous
-    everywhere, the ends included (at rest before and after). In task space
-    ``joint_vel_peak`` / ``joint_vel_percent`` give the joints' speeds against the arm's
-    limits (from the samples).
+    (finite parts; where the derivative below jumps the quantity is an impulse: ``impulsive[q]``
+    (D,) bool). ``violations``: every excess of every limit along the whole motion
+    (``traj.verdict``: the planned limits, the robot's joint range and rates, the ground), each
+    with ``describe()``. ``continuity`` is the highest derivative order that is continuous
+    everywhere, the ends included (at rest before and after). ``joint_peak[q]`` and
+    ``joint_percent[q]`` (dof,) give the joints' peaks against the robot's limits, for the
+    quantities the robot has limits for (its speed always).
     """
 
     duration: float
@@ -69,8 +53,8 @@ class Metrics:
     impulsive: dict
     violations: tuple[Violation, ...]
     continuity: int
-    joint_vel_peak: np.ndarray | None = None
-    joint_vel_percent: np.ndarray | None = None
+    joint_peak: dict
+    joint_percent: dict
 
     @property
     def exceeded(self) -> bool:
@@ -84,19 +68,21 @@ class Metrics:
 
 def _jumps(traj: Trajectory, nu: int) -> np.ndarray:
     """Jumps (time, axis, size) of the law's nu-th derivative, less rounding noise: a jump
-    below 1e-9 of that derivative's limit (for nu >= 1) is not a jump."""
+    below 1e-9 of that derivative's limit (for nu >= 1), or a position jump below STILL, is
+    not a jump (a joint that does not move is never impulsive)."""
     jumps = traj.law.jumps(nu)
-    if nu >= 1 and len(jumps):
-        jumps = jumps[jumps[:, 2] > 1e-9 * traj.limits[nu][jumps[:, 1].astype(int)]]
+    if len(jumps):
+        floor = STILL if nu == 0 else 1e-9 * traj.limits[nu][jumps[:, 1].astype(int)]
+        jumps = jumps[jumps[:, 2] > floor]
     return jumps
 
 
 def metrics(traj: Trajectory) -> Metrics:
-    """Peaks, limit usage and violations of ``traj`` (exact, from its law)."""
+    """Peaks, limit usage and violations of ``traj`` (exact, from its law and its verdict)."""
     law = traj.law
     D = traj.dim
     peak, peak_time, percent, impulsive = {}, {}, {}, {}
-    violations: list[Violation] = []
+    sampled: list[Violation] = []
     continuity = 3
     for order, name in enumerate(QUANTITIES, start=1):
         limit = traj.limits[order]
@@ -108,29 +94,38 @@ def metrics(traj: Trajectory) -> Metrics:
             i = np.abs(data).argmax(axis=0)
             value, when = np.abs(data)[i, np.arange(D)], traj.t[i]
             jumps = np.zeros((0, 3))
+            for d in np.nonzero(value > limit * (1 + RTOL))[0]:
+                sampled.append(Violation(name, traj.axis_names[d], int(d), float(when[d]),
+                                         float(when[d]), float(when[d]), float(value[d]),
+                                         float(limit[d])))
         peak[name], peak_time[name] = value, when
         percent[name] = 100.0 * value / limit
         imp = np.zeros(D, dtype=bool)
         if len(jumps):  # the derivative below jumps: this one is an impulse
             continuity = min(continuity, order - 2)
             imp[jumps[:, 1].astype(int)] = True
-            for d in np.nonzero(imp)[0]:
-                t0 = float(jumps[jumps[:, 1] == d][0, 0])
-                violations.append(Violation(name, traj.axis_names[d], int(d), t0, float("inf"),
-                                            float(limit[d])))
         impulsive[name] = imp
-        for d in np.nonzero(value > limit * (1 + RTOL))[0]:
-            violations.append(Violation(name, traj.axis_names[d], int(d), float(when[d]),
-                                        float(value[d]), float(limit[d])))
     if law is not None and len(_jumps(traj, 3)):
         continuity = min(continuity, 2)
-    joint_peak = joint_pct = None
-    if traj.space == "task" and traj.arm is not None:
-        joint_peak = np.abs(traj.q_vel).max(axis=0)
-        joint_pct = 100.0 * joint_peak / traj.arm.vel_limits
-    violations.sort(key=lambda v: (v.time, v.index, QUANTITIES.index(v.quantity)))
+    joint_peak, joint_percent = {}, {}
+    verdict = traj.verdict
+    if verdict is not None:
+        robot = verdict.joint_limits
+        for name in QUANTITIES:
+            lim = robot.get(name)
+            if lim is None:
+                continue
+            if traj.space == "joint":
+                value = peak[name]
+            elif name in verdict.joint_peaks:
+                value = verdict.joint_peaks[name][0]
+            else:
+                continue
+            joint_peak[name] = value
+            joint_percent[name] = 100.0 * value / lim
+    violations = verdict.violations if verdict is not None else sort_violations(sampled)
     return Metrics(traj.duration, traj.axis_names, peak, peak_time, percent, impulsive,
-                   tuple(violations), max(continuity, 0), joint_peak, joint_pct)
+                   tuple(violations), max(continuity, 0), joint_peak, joint_percent)
 
 
 # ----------------------------------------------------------------------------- smoothness

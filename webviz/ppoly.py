@@ -119,6 +119,124 @@ class PiecewisePoly:
         where = np.where(better, self.x[pieces[pi]] + roots[pi, cols, ri], where)
         return np.where(better, inner, peak), where
 
+    def taylor(self, t, piece, K: int) -> np.ndarray:
+        """Normalised Taylor coefficients (K + 1, n, D) at times ``t`` (n,) of the polynomials of
+        ``piece`` (n,): at a breakpoint, ``piece`` picks the left or the right limit."""
+        t = np.asarray(t, dtype=float)
+        piece = np.asarray(piece)
+        c = self.c[piece]  # (n, d + 1, D)
+        d1 = c.shape[1]
+        P = _powers(t - self.x[piece], d1)  # (d1, n)
+        out = np.zeros((K + 1, len(t), c.shape[2]))
+        for k in range(min(K, d1 - 1) + 1):
+            w = c[:, k:, :] * _binomials(d1 - 1, k)[None, :, None]  # C(j, k) c_j, j >= k
+            out[k] = np.einsum("njd,jn->nd", w, P[: d1 - k])
+        return out
+
+    def extrema(self, nu: int = 0, which: str = "both"):
+        """Exact (min, time of min, max, time of max) of p^(nu) per axis over the whole domain
+        (``which="min"``: (min, time of min) only).
+
+        Candidates are the ends of every piece and the critical points inside the pieces whose
+        Bernstein hull could beat the best end value.
+        """
+        dc = self.derivative_coefficients(nu)
+        m, d1, D = dc.shape
+        h = np.diff(self.x)
+        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])
+        start, end = unit[:, 0, :], unit.sum(axis=1)  # (m, D)
+        cols = np.arange(D)
+        out = []
+        for sign in ((-1.0,) if which == "min" else (-1.0, 1.0)):  # min as the max of -p
+            s_start, s_end = sign * start, sign * end
+            ends = np.maximum(s_start, s_end)
+            i = ends.argmax(axis=0)
+            best = ends[i, cols]
+            when = self.x[i] + np.where(s_end[i, cols] > s_start[i, cols], h[i], 0.0)
+            if d1 > 2:
+                bern = sign * np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
+                tiny = 1e-12 * np.maximum(np.abs(best), 1e-300)
+                pieces = np.nonzero((bern.max(axis=1) > best + tiny).any(axis=1))[0]
+                if len(pieces):
+                    crit = self.derivative_coefficients(nu + 1)[pieces]
+                    roots = _unit_roots(crit, h[pieces])  # (p, D, r)
+                    powers = np.nan_to_num(roots)[..., None] ** np.arange(d1)
+                    values = sign * np.einsum("pdrk,pkd->pdr", powers, dc[pieces])
+                    values = np.where(np.isnan(roots), -np.inf, values)
+                    flat = values.transpose(1, 0, 2).reshape(D, -1)
+                    j = flat.argmax(axis=1)
+                    inner = flat[cols, j]
+                    pi, ri = np.unravel_index(j, (len(pieces), roots.shape[2]))
+                    better = inner > best
+                    when = np.where(better, self.x[pieces[pi]] + roots[pi, cols, ri], when)
+                    best = np.where(better, inner, best)
+            out += [sign * best, when]
+        return tuple(out)
+
+    def bounds(self, nu: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Cheap enclosure (lo, hi) of p^(nu) per axis: the Bernstein hulls of the pieces."""
+        lo, hi = self.piece_bounds(nu)
+        return lo.min(axis=0), hi.max(axis=0)
+
+    def piece_bounds(self, nu: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Enclosures (lo, hi), each (m, D), of p^(nu) on every piece (Bernstein hulls)."""
+        dc = self.derivative_coefficients(nu)
+        d1 = dc.shape[1]
+        h = np.diff(self.x)
+        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])
+        bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
+        return bern.min(axis=1), bern.max(axis=1)
+
+    def spans(self, nu: int, lo: np.ndarray, hi: np.ndarray, tol: np.ndarray) -> list[tuple]:
+        """Where p^(nu) leaves [lo - tol, hi + tol] (per axis; +-inf for no bound), exactly:
+        a list of (axis, t0, t1, time of the largest excess, value there), one per contiguous
+        stretch, in time order per axis."""
+        dc = self.derivative_coefficients(nu)
+        m, d1, D = dc.shape
+        h = np.diff(self.x)
+        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])
+        bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
+        crit = self.derivative_coefficients(nu + 1) if d1 > 1 else None
+        out = []
+        for d in range(D):
+            stretches = []  # (t0, t1, t_peak, value, excess)
+            for sign, bound in ((1.0, hi[d] + tol[d]), (-1.0, lo[d] - tol[d])):
+                if not np.isfinite(bound):
+                    continue
+                over = (sign * bern[:, :, d] - sign * bound > 0).any(axis=1)
+                for i in np.nonzero(over)[0]:
+                    coef = dc[i, :, d].copy()
+                    g = sign * coef
+                    g[0] -= sign * bound  # g > 0: outside
+                    cuts = [0.0, h[i]]
+                    if d1 > 1:
+                        r = _unit_roots(g[None, :, None], h[i:i + 1])[0, 0]
+                        cuts += [float(v) for v in r[~np.isnan(r)]]
+                    cuts = np.unique(np.clip(cuts, 0.0, h[i]))
+                    for a, b in zip(cuts[:-1], cuts[1:]):
+                        mid = 0.5 * (a + b)
+                        if np.polyval(g[::-1], mid) <= 0:
+                            continue
+                        cand = [a, b, mid]
+                        if crit is not None and crit.shape[1] > 1:
+                            rc = _unit_roots(crit[i:i + 1, :, d:d + 1], h[i:i + 1])[0, 0]
+                            cand += [float(v) for v in rc[~np.isnan(rc)] if a <= v <= b]
+                        vals = [np.polyval(coef[::-1], tau) for tau in cand]
+                        k = int(np.argmax([sign * v for v in vals]))
+                        stretches.append((self.x[i] + a, self.x[i] + b, self.x[i] + cand[k],
+                                          float(vals[k]), sign * vals[k] - sign * bound))
+            stretches.sort()
+            merged = []
+            for s in stretches:
+                if merged and s[0] <= merged[-1][1] + 1e-12 * max(self.duration, 1e-300):
+                    last = merged[-1]
+                    best = last if last[4] >= s[4] else s
+                    merged[-1] = (last[0], max(last[1], s[1]), best[2], best[3], best[4])
+                else:
+                    merged.append(s)
+            out += [(d, s[0], s[1], s[2], s[3]) for s in merged]
+        return out
+
     def peak_ratio(self, nu: int, limit: np.ndarray) -> float:
         """max over axes of (exact max |p^(nu)|) / limit, but cheaper than ``peaks``.
 
@@ -171,6 +289,12 @@ def _bernstein(n: int) -> np.ndarray:
         for k in range(i, n + 1):
             M[i, k] = math.comb(k, i) / math.comb(n, i)
     return M
+
+
+@cache
+def _binomials(n: int, k: int) -> np.ndarray:
+    """C(j, k) for j = k..n."""
+    return np.array([math.comb(j, k) for j in range(k, n + 1)], dtype=float)
 
 
 @cache

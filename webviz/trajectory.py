@@ -10,6 +10,7 @@ import numpy as np
 from .arm import Arm
 from .limits import ResolvedLimits
 from .ppoly import PiecewisePoly
+from .verdict import Verdict
 
 SPACES = ("joint", "task")
 TASK_AXES = ("x", "y", "z")
@@ -36,7 +37,8 @@ class Trajectory:
     the IK); in joint space they are ``vel``, ``acc``, ``jerk``.
 
     ``at(t)`` evaluates the law at any times (planned space), e.g. to resample for a plot.
-    ``waypoint_times`` (K,) are the times the motion reaches each waypoint.
+    ``waypoint_times`` (K,) are the times the motion reaches each waypoint. ``verdict``: every
+    limit of the robot and the plan, checked along the whole motion (``webviz.verdict``).
     """
 
     t: np.ndarray
@@ -62,6 +64,7 @@ class Trajectory:
     law: PiecewisePoly | None = field(default=None, repr=False)
     arm: Arm | None = field(default=None, repr=False)
     tool_positions: np.ndarray | None = field(default=None, repr=False)
+    verdict: Verdict | None = field(default=None, repr=False)
 
     @property
     def samples(self) -> int:

@@ -1,0 +1,289 @@
+"""Audit a trajectory made anywhere: ``webviz.check`` and ``python -m webviz check FILE``.
+
+A trajectory from elsewhere (a MoveIt/TOTG output exported to CSV, a colleague's file) is
+samples only: a ``t`` column and one column per joint, named after the robot's joints, with
+optional ``<joint>_vel``, ``<joint>_acc``, ``<joint>_jerk`` columns. webviz's own CSV is one of
+these (in task space its joint columns carry the joint angles).
+
+What is checked, at the samples and between them as far as samples allow:
+- the time stamps: finite, strictly increasing (a repeated or backward stamp is reported);
+- each joint's range (the URDF's limits) at every sample;
+- speed, and acceleration / jerk when a limit is given (``limits=Limits(acc=..., jerk=...)`` or
+  the robot limits recorded in a webviz sidecar): the given columns at every sample, and also
+  divided differences of the next lower order that the file has (positions if nothing else):
+  (q[i+1] - q[i]) / (t[i+1] - t[i]) is the mean velocity over that step, the second and third
+  divided differences (times 2 and 6) are mean accelerations and jerks. A mean can never
+  exceed the largest value, so a divided difference beyond a limit proves the limit broken
+  (no false alarms: rounding is allowed for), and a position spike or step between two samples
+  shows up even when the file's own velocity columns claim otherwise;
+- the ground: every link frame origin and the tool centre point (FK at every sample) at or
+  above z = 0.
+
+What samples cannot show: an excess that lives entirely between two samples (a peak narrower
+than the sampling), or an impulse smaller than what a divided difference over one step
+reveals. Plan with webviz to have the whole motion certified (``webviz.plan``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._checks import finite_array
+from .arm import Arm
+from .errors import InvalidInputError
+from .limits import Limits, robot_limits
+from .verdict import RTOL, Violation, sort_violations
+
+QUANTITIES = ("vel", "acc", "jerk")
+UNITS = ("rad", "rad/s", "rad/s²", "rad/s³")
+EPS = np.finfo(float).eps
+MAX_BYTES = 1_000_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class Report:
+    """What ``check`` found: ``violations`` (each with ``describe()``; "time" for a bad time
+    stamp), and what was checked."""
+
+    violations: tuple[Violation, ...]
+    samples: int
+    duration: float
+    joint_names: tuple[str, ...]
+    checked: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        return not self.violations
+
+    def summary(self) -> str:
+        found = (f"{len(self.violations)} violation{'s' if len(self.violations) != 1 else ''}"
+                 if self.violations else "no violation")
+        return (f"checked {self.samples:,} samples over {self.duration:.4g} s of "
+                f"{len(self.joint_names)} joints ({', '.join(self.checked)}): {found}")
+
+
+def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None) -> Report:
+    """Audit a trajectory (see the module docstring).
+
+    ``source``: a CSV path; a ``webviz.Trajectory``; or a mapping with ``t`` (N,) and one (N,)
+    array per joint name (optional ``<joint>_vel`` ...). ``arm``: the robot (default: webviz's
+    arm). ``limits``: the robot's joint limits to hold the motion to; what it leaves out is the
+    URDF's speed, and the acceleration / jerk recorded in a webviz sidecar, if any.
+    """
+    from .planning import default_arm
+    from .trajectory import Trajectory
+
+    arm = default_arm() if arm is None else arm
+    if not isinstance(arm, Arm):
+        raise InvalidInputError(f"arm must be a webviz.Arm, got {type(arm).__name__}")
+    recorded = {}
+    if isinstance(source, (str, Path)):
+        columns, recorded = read_columns(Path(source))
+    elif isinstance(source, Trajectory):
+        columns = {"t": np.asarray(source.t)}
+        for i, name in enumerate(source.joint_names):
+            columns[name] = np.asarray(source.q[:, i])
+            if source.space == "joint":
+                for k, q in enumerate(QUANTITIES):
+                    columns[f"{name}_{q}"] = np.asarray((source.vel, source.acc,
+                                                         source.jerk)[k][:, i])
+    elif isinstance(source, dict):
+        columns = {str(k): finite_array(str(k), v) for k, v in source.items()}
+    else:
+        raise InvalidInputError(f"check() takes a CSV path, a Trajectory or a mapping of "
+                                f"columns, got {type(source).__name__}")
+    if isinstance(limits, dict):
+        limits = Limits(**limits)
+    elif limits is None:
+        limits = Limits()
+    elif not isinstance(limits, Limits):
+        raise InvalidInputError(f"limits must be a webviz.Limits, got {type(limits).__name__}")
+    fields = {q: getattr(limits, q) for q in QUANTITIES}
+    for q in ("acc", "jerk"):  # what the caller leaves out, the sidecar may have recorded
+        if fields[q] is None:
+            fields[q] = recorded.get(q)
+    robot = robot_limits(Limits(**fields), arm.vel_limits, arm.dof)
+    return _audit(columns, arm, robot)
+
+
+def read_columns(path: Path) -> tuple[dict, dict]:
+    """The columns of a trajectory CSV (name -> (N,) floats), and the robot limits recorded
+    in its webviz sidecar (quantity -> list, or {})."""
+    if not path.exists():
+        raise InvalidInputError(f"{path} does not exist")
+    if not path.is_file():
+        raise InvalidInputError(f"{path} is not a file")
+    if path.stat().st_size > MAX_BYTES:
+        raise InvalidInputError(f"{path} is larger than {MAX_BYTES:,} bytes")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"cannot read {path}: {exc}") from None
+    rows = [r for r in text.splitlines() if r.strip()]
+    if not rows:
+        raise InvalidInputError(f"{path} is empty")
+    header = [h.strip() for h in rows[0].split(",")]
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        raise InvalidInputError(f"{path}: column {dup!r} appears twice in the header")
+    data = np.empty((len(rows) - 1, len(header)))
+    for i, row in enumerate(rows[1:], start=2):
+        cells = row.split(",")
+        if len(cells) != len(header):
+            raise InvalidInputError(f"{path}: line {i} has {len(cells)} values, the header "
+                                    f"has {len(header)}")
+        try:
+            data[i - 2] = [float(c) for c in cells]
+        except ValueError:
+            raise InvalidInputError(f"{path}: line {i} holds a value that is not a number") \
+                from None
+    bad = ~np.isfinite(data)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise InvalidInputError(f"{path}: line {i + 2}, column {header[j]!r} is {data[i, j]}, "
+                                "not a finite number")
+    columns = {name: data[:, j] for j, name in enumerate(header)}
+    recorded = {}
+    side = path.with_suffix(".json")
+    if side.exists():
+        try:
+            meta = json.loads(side.read_text())
+            recorded = {q: v for q, v in (meta.get("joint_limits") or {}).items()
+                        if q in ("acc", "jerk")}
+        except (OSError, ValueError, AttributeError):
+            recorded = {}
+    return columns, recorded
+
+
+def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
+    names = arm.joint_names
+    if "t" not in columns:
+        raise InvalidInputError(f"no 't' column (time, s); columns: {', '.join(columns)}")
+    missing = [n for n in names if n not in columns]
+    if missing:
+        raise InvalidInputError(
+            f"no column for joint {missing[0]!r}: give one column per joint of "
+            f"{arm.name} ({', '.join(names)}), named so; columns: {', '.join(columns)}")
+    t = np.asarray(columns["t"], dtype=float)
+    n = len(t)
+    if n < 2:
+        raise InvalidInputError(f"need at least 2 samples, got {n}")
+    q = np.stack([np.asarray(columns[j], dtype=float) for j in names], axis=1)
+    if any(len(c) != n for c in columns.values()):
+        raise InvalidInputError("every column must have as many values as 't'")
+    out: list[Violation] = []
+    checked = ["time stamps", "range"]
+    # time stamps
+    dt = np.diff(t)
+    for i in np.nonzero(dt <= 0)[0]:
+        kind = "repeated" if dt[i] == 0 else "backward"
+        out.append(Violation("time", "t", int(i + 1), float(t[i]), float(t[i + 1]),
+                             float(t[i + 1]), float(t[i + 1]), float(t[i]), kind))
+    good = dt > 0  # steps the divided differences may use
+    # range at every sample
+    lo, hi = arm.limits[:, 0], arm.limits[:, 1]
+    tol = RTOL * np.maximum(np.abs(lo), np.abs(hi))
+    out += _runs("position", names, t, q, lo - tol, hi + tol, lo, hi, UNITS[0])
+    # rates: the given columns, and divided differences of the next lower order available
+    series = {0: q}
+    for k, qname in enumerate(QUANTITIES, start=1):
+        cols = [f"{j}_{qname}" for j in names]
+        if all(c in columns for c in cols):
+            series[k] = np.stack([np.asarray(columns[c], dtype=float) for c in cols], axis=1)
+    for k, qname in enumerate(QUANTITIES, start=1):
+        lim = robot.get(qname)
+        if lim is None:
+            continue
+        checked.append({"vel": "speed", "acc": "acceleration", "jerk": "jerk"}[qname])
+        bound = lim * (1 + RTOL)
+        if k in series:
+            out += _runs(qname, names, t, np.abs(series[k]), -np.inf, bound, -lim, lim,
+                         UNITS[k])
+        base = max(j for j in series if j < k)
+        mean_t, mean_v, noise = _divided(t, series[base], k - base, good)
+        if len(mean_t):
+            out += _runs(qname, names, mean_t, np.abs(mean_v), -np.inf, bound + noise, -lim,
+                         lim, UNITS[k])
+    # the ground
+    from .kinematics import frame_heights
+
+    z = frame_heights(arm, q[None])[0]  # (n, frames)
+    frames = [name for name, _ in arm.moving_frames]
+    out += _runs("ground", frames, t, z, np.full(len(frames), -1e-9), np.inf,
+                 np.zeros(len(frames)), np.inf, "m")
+    checked.append("ground")
+    return Report(sort_violations(_merge(out)), n, float(t[-1] - t[0]), names, tuple(checked))
+
+
+def _divided(t, x, order: int, good):
+    """Divided differences of ``order`` of x (n, D) at t, times order!: mean values of the
+    order-th derivative over each run of order + 1 samples with increasing stamps. Returns
+    (times, values (m, D), rounding allowance (m, D))."""
+    n = len(t)
+    if n <= order:
+        return np.zeros(0), np.zeros((0, x.shape[1])), np.zeros((0, x.shape[1]))
+    ok = np.ones(n - order, dtype=bool)
+    for s in range(order):
+        ok &= good[s:n - order + s]
+    d = x.astype(float)
+    scale = np.abs(x).max(axis=0) + 1e-300
+    err = np.full_like(d, 4 * EPS) * scale  # a float's own rounding, at the data's size
+    for k in range(1, order + 1):
+        span = t[k:] - t[:-k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = (d[1:] - d[:-1]) / span[:, None]
+            err = (err[1:] + err[:-1]) / np.abs(span)[:, None]
+    d = d * math.factorial(order)
+    err = 2 * err * math.factorial(order)
+    times = 0.5 * (t[order:] + t[:-order])
+    return times[ok], d[ok], err[ok]
+
+
+def _runs(quantity, names, t, values, lo, hi, lim_lo, lim_hi, unit) -> list[Violation]:
+    """One violation per run of consecutive samples outside [lo, hi] (per column)."""
+    values = np.asarray(values)
+    lo = np.broadcast_to(lo, values.shape)
+    hi = np.broadcast_to(hi, values.shape)
+    out = []
+    outside = (values < lo) | (values > hi)
+    for j in np.nonzero(outside.any(axis=0))[0]:
+        idx = np.nonzero(outside[:, j])[0]
+        breaks = np.nonzero(np.diff(idx) > 1)[0]
+        for run in np.split(idx, breaks + 1):
+            v = values[run, j]
+            excess = np.maximum(v - hi[run, j], lo[run, j] - v)
+            k = run[int(np.argmax(excess))]
+            value = float(values[k, j])
+            if quantity in ("position", "ground"):
+                limit = float(np.broadcast_to(lim_hi, values.shape[1:])[j]
+                              if value > hi[k, j] else np.broadcast_to(lim_lo,
+                                                                       values.shape[1:])[j])
+            else:
+                limit = float(np.broadcast_to(lim_hi, values.shape[1:])[j])
+            out.append(Violation(quantity, names[j], int(j), float(t[run[0]]),
+                                 float(t[run[-1]]), float(t[k]), value, limit, unit))
+    return out
+
+
+def _merge(violations: list[Violation]) -> list[Violation]:
+    """Overlapping reports of one quantity on one joint (from a column and from divided
+    differences) become one, with the larger excess."""
+    out: list[Violation] = []
+    key = {}
+    for v in sorted(violations, key=lambda v: (v.quantity, v.index, v.t0)):
+        k = (v.quantity, v.index)
+        last = key.get(k)
+        if last is not None and v.quantity not in ("time",) and v.t0 <= out[last].t1:
+            a = out[last]
+            best = v if abs(v.value) > abs(a.value) else a
+            out[last] = Violation(a.quantity, a.axis, a.index, a.t0, max(a.t1, v.t1),
+                                  best.time, best.value, best.limit, best.unit)
+            continue
+        key[k] = len(out)
+        out.append(v)
+    return out
