@@ -1,4 +1,4 @@
-"""The command line: ``python -m webviz [serve | plan | bench]`` (no command: serve)."""
+"""The command line: ``python -m webviz [serve | plan | check | bench]`` (no command: serve)."""
 
 from __future__ import annotations
 
@@ -41,12 +41,35 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jmax", type=_floats, metavar="J", help="jerk limit")
     p.add_argument("--via", choices=("stop", "pass"), help="at interior waypoints "
                    "(default: the method's own)")
-    p.add_argument("--grid", type=int, metavar="N",
-                   help="optimal: grid intervals along the path (default 1000)")
+    _law_options(p)
     p.add_argument("--pitch", type=float, metavar="RAD",
                    help="tool approach pitch for position waypoints (default: chosen)")
+    p.add_argument("--joint-vmax", type=_floats, metavar="V", help="the robot's joint speed "
+                   "limit, rad/s (default: the URDF's)")
+    p.add_argument("--joint-amax", type=_floats, metavar="A",
+                   help="the robot's joint acceleration limit, rad/s^2 (default: none)")
+    p.add_argument("--joint-jmax", type=_floats, metavar="J",
+                   help="the robot's joint jerk limit, rad/s^3 (default: none)")
+    p.add_argument("--allow-violations", action="store_true",
+                   help="write the trajectory even if it breaks a limit (each one is printed "
+                   "to stderr); by default such a plan is refused and nothing is written")
+    p.add_argument("--urdf", metavar="PATH", help="another arm of the same family")
     p.add_argument("--out", required=True, metavar="traj.csv",
                    help="CSV to write; the sidecar gets the same name with .json")
+    c = sub.add_parser("check", help="audit a trajectory CSV against the robot's limits",
+                       description="Audit a trajectory CSV (a 't' column and one column per "
+                       "joint, named after the robot's joints; optional <joint>_vel, _acc, "
+                       "_jerk): time stamps, joint range, speed (and acceleration / jerk "
+                       "when given), the ground. Exit status: 0 clean, 1 violations found, "
+                       "2 bad input.")
+    c.add_argument("file", metavar="FILE", help="the trajectory CSV")
+    c.add_argument("--urdf", metavar="PATH", help="the robot (default: webviz's arm)")
+    c.add_argument("--vmax", type=_floats, metavar="V",
+                   help="joint speed limit, rad/s, one or per joint (default: the URDF's)")
+    c.add_argument("--amax", type=_floats, metavar="A", help="joint acceleration limit, "
+                   "rad/s^2 (default: the sidecar's, else none)")
+    c.add_argument("--jmax", type=_floats, metavar="J", help="joint jerk limit, rad/s^3 "
+                   "(default: the sidecar's, else none)")
     bench = sub.add_parser("bench", help="time the planning back end (medians and spread)")
     bench.add_argument("--quick", action="store_true", help="fewer repetitions (under 30 s)")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -72,6 +95,22 @@ def _methods() -> tuple[str, ...]:
     return METHODS
 
 
+def _law_options(p) -> None:
+    """One flag per option of any law (the registry's), e.g. --grid for optimal."""
+    from .laws import LAWS
+
+    seen = {}
+    for law in LAWS.values():
+        for option in law.options:
+            seen.setdefault(option.name, (option, []))[1].append(law.name)
+    for name, (option, owners) in seen.items():
+        what = f"{', '.join(owners)}: {option.help} (default {option.default})"
+        if option.choices:
+            p.add_argument(f"--{name}", choices=option.choices, help=what)
+        else:
+            p.add_argument(f"--{name}", type=int, metavar="N", help=what)
+
+
 def _floats(text: str):
     try:
         values = [float(v) for v in text.split(",")]
@@ -82,19 +121,41 @@ def _floats(text: str):
 
 
 def _plan(args) -> int:
+    from .arm import load_arm
     from .files import read_waypoints, write_csv
+    from .laws import LAWS
     from .limits import Limits
     from .metrics import metrics
     from .planning import plan
 
     waypoints, kind = read_waypoints(args.waypoints)
+    arm = load_arm(args.urdf) if args.urdf else None
+    options = {o.name: getattr(args, o.name) for law in LAWS.values() for o in law.options
+               if getattr(args, o.name) is not None}
     traj = plan(args.method, waypoints, kind=kind, space=args.space, duration=args.duration,
                 samples=args.samples, limits=Limits(args.vmax, args.amax, args.jmax),
-                via=args.via, pitch=args.pitch, grid=args.grid)
+                joint_limits=Limits(args.joint_vmax, args.joint_amax, args.joint_jmax),
+                via=args.via, pitch=args.pitch, arm=arm,
+                on_violation="report" if args.allow_violations else "raise", **options)
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)
     print(f"{traj.method}, {traj.space} space: {m.summary()} -> {csv_path}, {json_path}")
+    for v in m.violations:
+        print(f"webviz: violation: {v.describe()}", file=sys.stderr)
     return 0
+
+
+def _check(args) -> int:
+    from .arm import load_arm
+    from .check import check
+    from .limits import Limits
+
+    arm = load_arm(args.urdf) if args.urdf else None
+    report = check(args.file, arm=arm, limits=Limits(args.vmax, args.amax, args.jmax))
+    for v in report.violations:
+        print(v.describe())
+    print(report.summary())
+    return 0 if report.ok else 1
 
 
 def _bench(args) -> int:
@@ -125,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
             return _plan(args)
         if args.command == "bench":
             return _bench(args)
+        if args.command == "check":
+            return _check(args)
         from .arm import load_arm
 
         load_arm(args.urdf)  # a bad --urdf is one line, before any server starts
