@@ -154,7 +154,7 @@ def bench_laws(quick: bool = False) -> dict:
         group = {}
         for method in classic:
             group[f"{method}, {n} samples"] = (
-                lambda m=method, n=n: plan(m, W, duration=T, samples=n))
+                lambda m=method, n=n: plan(m, W, duration=T, samples=n, on_violation="report"))
             group[f"plain numpy {method}, {n} samples"] = (
                 lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
         timed = time_interleaved(group, rounds)
@@ -170,7 +170,8 @@ def bench_laws(quick: bool = False) -> dict:
                 row["speedup_vs_seed"] = seed / ours
             rows.append(row)
     big = time_interleaved({"quintic, 1,000,000 samples": lambda: plan(
-        "quintic", W, duration=T, samples=1_000_000)}, 2 if quick else 5, warmup=1)
+        "quintic", W, duration=T, samples=1_000_000, on_violation="report")},
+        2 if quick else 5, warmup=1)
     cases.update(big)
     return {"cases": cases, "comparison": rows}
 
@@ -364,7 +365,8 @@ def _random_motions(count: int, seed: int = 2026) -> list[tuple[str, np.ndarray]
             continue
         W = fk(arm, q)[:, :3, 3]
         try:  # keep tool-position sets whose straight segments the arm can follow
-            plan("linear", W, kind="position", space="task", samples=50)
+            plan("linear", W, kind="position", space="task", samples=50,
+                 on_violation="report")
         except WebvizError:
             continue
         out.append(("position", W))
@@ -392,7 +394,8 @@ def bench_methods(quick: bool = False) -> dict:
                     via = LAWS[method].vias[-1]  # pass where offered
                     t0 = time.perf_counter()
                     try:
-                        plan(method, W, kind=kind, space=space, samples=n, via=via)
+                        plan(method, W, kind=kind, space=space, samples=n, via=via,
+                             on_violation="report")
                     except WebvizError:
                         failures += 1
                         continue
@@ -422,14 +425,15 @@ def bench_quality(quick: bool = False) -> dict:
     for label, (W, space) in sets.items():
         for method in METHODS:
             t0 = time.perf_counter()
-            traj = plan(method, W, space=space, samples=1000, via=LAWS[method].vias[-1])
+            traj = plan(method, W, space=space, samples=1000, via=LAWS[method].vias[-1],
+                        on_violation="report")
             seconds = time.perf_counter() - t0
             m, q = metrics(traj), quality(traj)
             rows.append({
                 "motion": label, "method": method, "duration": traj.duration,
                 "vel_pct": float(m.percent["vel"].max()), "acc_pct": float(m.percent["acc"].max()),
                 "jerk_pct": float(m.percent["jerk"].max()),
-                "impulsive": sorted({v.quantity for v in m.violations if v.impulsive}),
+                "impulsive": [q for q in ("vel", "acc", "jerk") if m.impulsive[q].any()],
                 "continuity": m.continuity, "isj": q.isj, "ldlj": q.ldlj, "sparc": q.sparc,
                 "max_deviation_mm": 1e3 * q.max_deviation, "plan_ms": 1e3 * seconds})
     return {"cases": {}, "quality": rows}

@@ -92,7 +92,12 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
     traj = plan(settings.method, W, kind="position", space=settings.space, arm=arm,
                 duration=None if settings.fastest else settings.duration,
                 samples=settings.samples, via=via, pitch=settings.pitch, q_start=q_start,
-                limits=Limits(settings.vel, settings.acc, settings.jerk))
+                limits=Limits(settings.vel, settings.acc, settings.jerk),
+                on_violation="report")  # the lab shows what overshoots; it does not hide it
+    ground = [v for v in traj.verdict.violations if v.quantity == "ground"]
+    if ground:  # not a limit to compare against: the arm would hit the floor
+        more = f" (and {len(ground) - 1} more)" if len(ground) > 1 else ""
+        raise WebvizError(f"refused: {ground[0].describe()}{more}")
     m = metrics(traj)
     seconds = time.perf_counter() - t0
     plots, series = plot_data(traj)
@@ -124,7 +129,8 @@ RED = 'style="color:#d62728;font-weight:bold"'
 
 
 def limits_table(outcome: Outcome) -> str:
-    """HTML: per axis the peak and its % of the limit; anything over 100 % in red."""
+    """HTML: per axis the peak and its % of the limit; anything over 100 % in red. In task
+    space a second table gives the robot's joints against their own limits."""
     m, traj = outcome.metrics, outcome.traj
     k = display_scale(traj.space)
     head = "".join(f"<th>{q} ({units(traj.space, q)})</th>" for q in ("vel", "acc", "jerk"))
@@ -140,19 +146,51 @@ def limits_table(outcome: Outcome) -> str:
             style = f" {RED}" if pct > 100 + 1e-7 else ""
             cells.append(f"<td{style}>{text}</td>")
         rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
-    return ('<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
-            + "".join(rows) + "</table>")
+    html = (TABLE + "".join(rows) + "</table>")
+    if traj.space == "task" and m.joint_percent:
+        quantities = [q for q in ("vel", "acc", "jerk") if q in m.joint_percent]
+        head = "".join(f"<th>{q} (deg/s{'' if q == 'vel' else '²' if q == 'acc' else '³'})"
+                       "</th>" for q in quantities)
+        rows = [f"<tr><th>joint</th>{head}</tr>"]
+        for i, name in enumerate(traj.joint_names):
+            cells = []
+            for q in quantities:
+                pct = m.joint_percent[q][i]
+                style = f" {RED}" if pct > 100 + 1e-7 else ""
+                cells.append(f"<td{style}>{pct:.0f} % ({_num(m.joint_peak[q][i] * DEG)})</td>")
+            rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
+        html += ("<p style='font-size:0.8em;margin:0.4em 0 0'>The robot's joints, against "
+                 "their own limits:</p>" + TABLE + "".join(rows) + "</table>")
+    return html
+
+
+TABLE = '<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
+DEG = math.degrees(1.0)
 
 
 def violations_text(outcome: Outcome, limit: int = 8) -> str:
-    """HTML list of what exceeds a limit (or is impulsive), with time and axis."""
+    """HTML list of every limit broken along the motion (the planned limits, the robot's joint
+    range and rates), with the joint, the quantity and the time span."""
     v = outcome.metrics.violations
     if not v:
-        return '<p style="color:#2ca02c">✓ within every limit</p>'
+        return '<p style="color:#2ca02c">✓ within every limit, along the whole motion</p>'
     items = [f"<li {RED}>{x.describe()}</li>" for x in v[:limit]]
     if len(v) > limit:
         items.append(f"<li>… and {len(v) - limit} more</li>")
     return '<ul style="font-size:0.85em;padding-left:1.2em">' + "".join(items) + "</ul>"
+
+
+def violation_mask(traj: Trajectory) -> np.ndarray:
+    """Per sample: whether it lies in the time span of a violation (the nearest sample, for a
+    violation at one instant)."""
+    t = np.asarray(traj.t)
+    mask = np.zeros(len(t), dtype=bool)
+    for v in traj.verdict.violations if traj.verdict is not None else ():
+        inside = (t >= v.t0) & (t <= v.t1)
+        if not inside.any():
+            inside[int(np.argmin(np.abs(t - v.time)))] = True
+        mask |= inside
+    return mask
 
 
 def limiting_text(outcome: Outcome) -> str:
@@ -204,12 +242,13 @@ def compare_table(rows: list[CompareRow]) -> str:
     if not rows:
         return "<p>Tick methods above to compare them on the current waypoints and limits.</p>"
     head = ("<tr><th></th><th>method</th><th>T (s)</th><th>vel %</th><th>acc %</th>"
-            "<th>jerk %</th><th>ISJ</th><th>LDLJ</th><th>SPARC</th><th>ms</th></tr>")
+            "<th>jerk %</th><th>limits</th><th>ISJ</th><th>LDLJ</th><th>SPARC</th>"
+            "<th>ms</th></tr>")
     body = []
     for i, row in enumerate(rows):
         swatch = f'<td style="color:{COMPARE_COLORS[i % len(COMPARE_COLORS)]}">■</td>'
         if row.outcome is None:
-            body.append(f"<tr>{swatch}<td>{row.method}</td><td colspan=8 {RED}>"
+            body.append(f"<tr>{swatch}<td>{row.method}</td><td colspan=9 {RED}>"
                         f"{row.error}</td></tr>")
             continue
         o = row.outcome
@@ -222,12 +261,15 @@ def compare_table(rows: list[CompareRow]) -> str:
                 pct = float(m.percent[name].max())
                 cells.append(f"<span {RED}>{pct:.0f}</span>" if pct > 100 + 1e-7
                              else f"{pct:.0f}")
+        n = len(m.violations)
+        cells.append(f"<span {RED}>{n} ✗</span>" if n else "✓")
         cells += [f"{q.isj:.3g}", f"{q.ldlj:.2f}", f"{q.sparc:.3f}", f"{o.seconds * 1e3:.1f}"]
         body.append(f"<tr>{swatch}<td>{row.method}</td>" + "".join(f"<td>{c}</td>" for c in cells)
                     + "</tr>")
     return ('<table style="width:100%;font-size:0.8em;border-collapse:collapse">' + head
             + "".join(body) + "</table><p style='font-size:0.75em'>∞: impulsive (a jump in "
-            "the derivative below). LDLJ, SPARC: closer to 0 is smoother.</p>")
+            "the derivative below). limits: how many limits of the plan or the robot it breaks "
+            "(see Limits). LDLJ, SPARC: closer to 0 is smoother.</p>")
 
 
 COMPARE_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",

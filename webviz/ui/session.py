@@ -31,6 +31,7 @@ from . import model
 DEG = 180.0 / math.pi
 START_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
 FPS = 40.0  # playback frame rate (frames per second)
+PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)  # the tool path, and where it breaks a limit
 
 
 def _wxyz_from_matrix(R: np.ndarray) -> np.ndarray:
@@ -159,10 +160,16 @@ class Session:
             self._wp_handles.append(g)
         self._write_waypoint_list(flags)
 
-    def _draw_path(self, tool: np.ndarray) -> None:
+    def _draw_path(self, traj) -> None:
+        """The tool path, orange, and red where the motion breaks a limit."""
+        tool = np.asarray(traj.tool)
         pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
+        bad = model.violation_mask(traj)
+        colors = np.where((bad[:-1] | bad[1:])[:, None, None], np.array(PATH_RED, np.uint8),
+                          np.array(PATH_ORANGE, np.uint8))
+        colors = np.broadcast_to(colors, pts.shape).astype(np.uint8)
         self.path_handle = self.scene.add_line_segments(
-            "/path", pts, colors=(250, 140, 20), thickness=3.0, thickness_units="screen")
+            "/path", pts, colors=colors, thickness=3.0, thickness_units="screen")
 
     # ------------------------------------------------------------------ panels
 
@@ -419,7 +426,7 @@ class Session:
                 self.w_table.content = model.limits_table(outcome)
                 self.w_violations.content = model.violations_text(outcome)
                 self.w_limiting.content = model.limiting_text(outcome)
-                self._draw_path(np.asarray(traj.tool))
+                self._draw_path(traj)
                 self._show_time(self.play_t)
 
     @staticmethod
