@@ -206,6 +206,59 @@ def test_limits_flag_what_is_over(session):
     assert "exceeds its limit" in session.w_violations.content
 
 
+def test_robot_limit_violations_are_listed_and_their_stretch_of_path_is_red(session):
+    from webviz.ui.session import PATH_ORANGE, PATH_RED
+
+    # joint space, pass-through: the spline takes the shoulder past its range
+    session.waypoints = [np.array(p) for p in
+                         ([0.189, -0.065, 0.24], [-0.025, -0.135, 0.116], [-0.273, 0.099, 0.075])]
+    session.w_method.value = "spline"
+    session.request_replan()
+    settle(session)
+    traj = session.outcome.traj
+    broken = [v for v in traj.verdict.violations if v.quantity == "position"]
+    assert broken and all(v.describe() in session.w_violations.content for v in broken[:8])
+    colors = np.asarray(session.path_handle.colors).reshape(-1, 2, 3)
+    red = (colors[:, 0] == PATH_RED).all(axis=1)
+    mid = 0.5 * (traj.t[1:] + traj.t[:-1])
+    inside = np.zeros(len(mid), bool)
+    for v in traj.verdict.violations:
+        inside |= (mid >= v.t0 - 1e-9) & (mid <= v.t1 + 1e-9)
+    assert red.any() and (colors[~red, 0] == PATH_ORANGE).all()
+    assert (red[inside]).all()  # every stretch that breaks a limit is drawn red
+
+
+def test_task_space_table_has_the_joints_against_their_own_limits(session):
+    session.w_space.value = "task"
+    session.w_fastest.value = False
+    session.w_duration.value = 0.8  # the tool is fine; its joints are not
+    settle(session)
+    traj = session.outcome.traj
+    assert "The robot's joints, against their own limits" in session.w_table.content
+    assert any(v.quantity == "vel" and v.axis in traj.joint_names
+               for v in traj.verdict.violations)
+    assert "#d62728" in session.w_table.content and "velocity" in session.w_violations.content
+
+
+def test_a_plan_through_the_floor_or_the_base_axis_is_refused_and_the_last_stays(session):
+    settle(session)
+    good = session.outcome
+    session.waypoints = [np.array([0.2, 0.0, 0.2]), np.array([-0.2, 0.0, 0.2])]
+    session.w_space.value = "task"
+    session.request_replan()
+    settle(session)
+    assert session.outcome is good
+    title, body = session.rec.notes[-1]
+    assert "crosses the base axis" in body and "base_yaw would need unbounded speed" in body
+    # both ends well above the floor; the joint-space motion between them dips below it
+    session.waypoints = [np.array([-0.002, -0.001, 0.13]), np.array([-0.034, 0.059, 0.396])]
+    session.w_space.value = "joint"
+    settle(session)
+    assert session.outcome is good
+    assert "refused:" in session.rec.notes[-1][1] and "below the ground" in \
+        session.rec.notes[-1][1]
+
+
 def test_joint_sliders_and_pose_readout(session):
     session.w_joints[1].value = 30.0
     assert session.q[1] == pytest.approx(math.radians(30.0))

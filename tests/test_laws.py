@@ -98,6 +98,12 @@ def check_case(method, spec, samples, seed, full=True):
     # continuity class at every breakpoint
     for nu in range(CONTINUITY[method] + 1):
         assert gaps[nu].max(initial=0.0) <= 1e-9 * bounds[nu], (where, nu)
+    # a law that says it moves every axis monotonically between waypoints does
+    if spec.via in law.monotone:
+        seg = np.clip(np.searchsorted(times, dense, side="right") - 1, 0, K - 2)
+        lo = np.minimum(W[seg], W[seg + 1]) - 1e-12 * max(1.0, size)
+        hi = np.maximum(W[seg], W[seg + 1]) + 1e-12 * max(1.0, size)
+        assert ((values[0] >= lo) & (values[0] <= hi)).all(), where
     # the limits hold at every point of the dense grid
     if spec.duration is None or law.respects_limits:
         for nu in LIMITED[method]:

@@ -66,11 +66,16 @@ def test_bench_quick_runs_every_section_and_writes_a_chart(tmp_path):
     out = run("-m", "webviz", "bench", "--quick", "--json", "--svg", str(svg), timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout)
-    assert set(result["sections"]) == {"kinematics", "laws", "methods", "quality", "oracles",
-                                       "app"}
+    import webviz
+    from webviz.bench import SECTIONS
+
+    assert set(result["sections"]) == set(SECTIONS)
     assert result["machine"]["python"] and result["quick"] is True
     methods = {k.split()[0] for k in result["sections"]["methods"]["cases"]}
-    import webviz
+    verdict = result["sections"]["verdict"]["verdict"]
+    assert {(r["method"], r["space"]) for r in verdict} == {
+        (m, s) for m in webviz.METHODS for s in ("joint", "task")}
+    assert all(r["plan"] > 0 and r["sampled"] > 0 for r in verdict)
 
     assert methods == set(webviz.METHODS)
     rows = result["sections"]["quality"]["quality"]

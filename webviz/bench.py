@@ -439,8 +439,78 @@ def bench_quality(quick: bool = False) -> dict:
     return {"cases": {}, "quality": rows}
 
 
+# ----------------------------------------------------------------------------- verdict
+
+
+def bench_verdict(quick: bool = False) -> dict:
+    """What the whole-path checks cost: per method, joint and task space, 1000 samples, the
+    seed's motions, as fast as the limits allow. ``plan`` is webviz's plan with its verdict;
+    ``sampled`` is the plan as it was before the verdict, timed in the same run: the same law
+    and sampling, in task space the pitch and the branch chosen at the samples (the IK on
+    every branch at every sample, the first that stays in range), nothing checked between
+    them. ``ratio`` = plan / sampled."""
+    from .laws import METHODS
+    from .planning import plan
+
+    motions = {"joint": np.stack([BENCH_QA, BENCH_QB]), "task": SEED_TASK}
+    group, rows = {}, []
+    for space, W in motions.items():
+        for method in METHODS:
+            group[f"{method:<9} {space:<5} plan"] = (
+                lambda m=method, W=W, space=space: plan(m, W, space=space, samples=1000,
+                                                        on_violation="report"))
+            group[f"{method:<9} {space:<5} sampled"] = (
+                lambda m=method, W=W, space=space: sampled_plan(m, W, space, 1000))
+            rows.append((method, space))
+    timed = time_interleaved(group, 5 if quick else 40)
+    comparison = []
+    for method, space in rows:
+        full = timed[f"{method:<9} {space:<5} plan"]["median"]
+        old = timed[f"{method:<9} {space:<5} sampled"]["median"]
+        comparison.append({"method": method, "space": space, "plan": full, "sampled": old,
+                           "ratio": full / old})
+    return {"cases": timed, "verdict": comparison}
+
+
+def sampled_plan(method: str, W, space: str, samples: int):
+    """The plan without the verdict, as webviz planned before it (see ``bench_verdict``):
+    (t, joints (N, dof)). Seed-family arm, default limits, tool positions in task space."""
+    from .kinematics import ik_jets
+    from .laws import LAWS, LawInput
+    from .limits import robot_limits
+    from .planning import _limits, default_arm, pitch_candidates
+
+    arm = default_arm()
+    law = LAWS[method]
+    W = np.asarray(W, dtype=float)
+    limits = _limits(None, W.shape[1], space, arm)
+    if space == "joint":
+        limits = limits.minimum(robot_limits(None, arm.vel_limits, arm.dof))
+    options = {o.name: o.default for o in law.options}
+    pp, _, _ = law.build(LawInput(W, None, limits, law.vias[0], {}, options))
+    t = np.linspace(0.0, pp.duration, samples)
+    pos, vel, acc, jerk = pp.evaluate(t)
+    if space == "joint":
+        return t, pos
+    lo, hi = arm.limits[:, 0], arm.limits[:, 1]
+    P = np.stack([pos, vel, acc / 2, jerk / 6])  # normalised Taylor coefficients
+    for pitch in pitch_candidates(arm, W, None, 0.0):
+        q, c, _ = ik_jets(arm, P, pitch, 0.0)
+        angles = np.unwrap(q[0], axis=0)
+        start = angles[:1]
+        angles = angles + 2 * np.pi * np.round(((start - lo) % (2 * np.pi) + lo - start)
+                                               / (2 * np.pi))
+        ok = (np.abs(c[0, :, 0]) < 1)[:, None] & np.all((angles >= lo) & (angles <= hi),
+                                                         axis=2)
+        whole = ok.all(axis=0)
+        if whole.any():
+            return t, angles[:, int(np.argmax(whole))]
+    raise RuntimeError("no branch for the bench motion")
+
+
 SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "methods": bench_methods,
-            "quality": bench_quality, "oracles": bench_oracles, "app": bench_app}
+            "quality": bench_quality, "verdict": bench_verdict, "oracles": bench_oracles,
+            "app": bench_app}
 
 
 def machine() -> dict:
@@ -572,6 +642,12 @@ def format_table(result: dict) -> str:
                     f"{r['vel_pct']:5.0f}/{r['acc_pct']:4.0f}/{r['jerk_pct']:5.0f} %  "
                     f"ISJ {r['isj']:9.3g}  LDLJ {r['ldlj']:7.2f}  SPARC {r['sparc']:6.3f}  "
                     f"{r['max_deviation_mm']:5.1f} mm{imp}")
+        if "verdict" in data:
+            lines.append("  the whole-path checks, same run: plan (with its verdict) ms, the "
+                         "sampled plan as before ms, ratio")
+            for r in data["verdict"]:
+                lines.append(f"    {r['method']:<9} {r['space']:<5}  {_ms(r['plan'])} ms  "
+                             f"{_ms(r['sampled'])} ms  {r['ratio']:5.2f}x")
         if "comparison" in data:
             lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
                          "the law, and vs the seed's figures")

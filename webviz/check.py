@@ -128,6 +128,9 @@ def read_columns(path: Path) -> tuple[dict, dict]:
     if not rows:
         raise InvalidInputError(f"{path} is empty")
     header = [h.strip() for h in rows[0].split(",")]
+    if "t" not in header:
+        raise InvalidInputError(f"{path}: no 't' column (time, s) in its header line; a "
+                                "trajectory CSV starts with a header such as t,<joint>,...")
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise InvalidInputError(f"{path}: column {dup!r} appears twice in the header")

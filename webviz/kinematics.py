@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -708,9 +709,15 @@ def frame_heights(arm: Arm, q: np.ndarray, frames=None) -> np.ndarray:
 def plane_angles(q: np.ndarray) -> np.ndarray:
     """The arm plane's angles (phi2, phi3, phi4) from the vertical, (..., 3), of joint values
     q (..., dof); linear in q, so this maps joint polynomials' coefficients too."""
-    phi2 = -q[..., 1]
-    phi3 = phi2 + q[..., 2]
-    return np.stack([phi2, phi3, phi3 - q[..., 3]], axis=-1)
+    return q @ _PLANE
+
+
+#: joints -> plane angles: phi2 = -q2, phi3 = phi2 + q3, phi4 = phi3 - q4
+_PLANE = np.array([[0, 0, 0], [-1, -1, -1], [0, 1, 1], [0, 0, -1], [0, 0, 0]], dtype=float)
+#: joints -> (joints, plane angles), for one pass over a joint law's coefficients
+JOINTS_AND_PLANE = np.hstack([np.eye(5), _PLANE])
+#: the positive and negative parts of joints -> plane angles (for interval arithmetic)
+PLANE_SIGNS = (np.maximum(_PLANE, 0.0), np.minimum(_PLANE, 0.0))
 
 
 def frame_height_bounds(arm: Arm, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -719,14 +726,20 @@ def frame_height_bounds(arm: Arm, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     case of each segment."""
     k = np.ceil((lo - math.pi) / TAU)  # the first odd multiple of pi at or above lo
     cmin = np.where(math.pi + TAU * k <= hi, -1.0, np.minimum(np.cos(lo), np.cos(hi)))
+    return arm.lengths[0] + cmin @ _height_weights(arm)
+
+
+@lru_cache(maxsize=16)
+def _height_weights(arm: Arm) -> np.ndarray:
+    """(3, F): each moving frame's height is l1 + sum over the plane angles of weight * cos."""
     l1, l2, l3, _, _ = arm.lengths
     knee = (l1, l1 + l2, l1 + l2 + l3)
-    base = (0.0, l2 * cmin[..., 0], l2 * cmin[..., 0] + l3 * cmin[..., 1])
-    out = []
-    for _, z0 in arm.moving_frames:
+    W = np.zeros((3, len(arm.moving_frames)))
+    for i, (_, z0) in enumerate(arm.moving_frames):
         seg = 0 if z0 <= knee[1] else (1 if z0 <= knee[2] else 2)
-        out.append(l1 + base[seg] + (z0 - knee[seg]) * cmin[..., seg])
-    return np.stack(out, axis=-1)
+        W[:seg, i] = (l2, l3)[:seg]
+        W[seg, i] = z0 - knee[seg]
+    return W
 
 
 def tool_frame_heights(arm: Arm, pitch: float):

@@ -53,12 +53,13 @@ from .errors import (
     UnreachableError,
 )
 from .kinematics import (
+    JOINTS_AND_PLANE,
+    PLANE_SIGNS,
     fk,
     frame_height_bounds,
     frame_heights,
     ik,
     ik_jets,
-    plane_angles,
     tool_frame_heights,
     tool_pose,
     tool_target,
@@ -138,6 +139,16 @@ def _defaults(arm: Arm, space: str) -> dict:
 @lru_cache(maxsize=64)
 def _default_limits(arm: Arm, space: str, dim: int):
     return Limits().resolve(dim, _defaults(arm, space))
+
+
+@lru_cache(maxsize=16)
+def _default_robot(arm: Arm) -> dict:
+    return robot_limits(None, arm.vel_limits, arm.dof)
+
+
+@lru_cache(maxsize=16)
+def _default_joint_limits(arm: Arm, dim: int):
+    return _default_limits(arm, "joint", dim).minimum(_default_robot(arm))
 
 
 def _waypoints(waypoints, kind, arm: Arm) -> tuple[np.ndarray, str]:
@@ -363,20 +374,29 @@ def _ground_violations(frames, covered) -> list[Violation]:
             for comp, t0, t1, tp, value in covered.spans()]
 
 
-def _joint_space_verdict(arm: Arm, pp: PiecewisePoly, rates, robot: dict) -> Verdict:
+def _joint_space_verdict(arm: Arm, pp: PiecewisePoly, rates, robot: dict,
+                         waypoints: np.ndarray | None = None) -> Verdict:
+    """``waypoints``: given when every axis moves monotonically between them (the law says
+    so, ``Law.monotone``): then they bound the joints on each segment, no hull needed."""
     names = arm.joint_names
     vio = _rate_violations(pp, rates, names, "joint")
     vio += _impulses(pp, robot, names, lambda nu: UNITS["joint"][nu])
     lo, hi = arm.limits[:, 0], arm.limits[:, 1]
-    # one Bernstein pass bounds the joints (range) and the arm plane's angles (ground)
-    both = PiecewisePoly(pp.x, np.concatenate([pp.c, plane_angles(pp.c)], axis=2))
-    low, high = both.piece_bounds(0)
     dof = arm.dof
-    tol = RTOL * np.maximum(np.abs(lo), np.abs(hi))
-    if not ((low[:, :dof] >= lo - tol).all() and (high[:, :dof] <= hi + tol).all()):
-        vio += law_violations(pp, 0, lo, hi, names, "position", "rad")
+    if waypoints is not None:  # inside the limits, as plan() checked: so is every segment
+        # a plane angle is a sum of monotone joints: bound it joint by joint
+        q_lo, q_hi = np.minimum(waypoints[:-1], waypoints[1:]), np.maximum(waypoints[:-1],
+                                                                            waypoints[1:])
+        up, down = PLANE_SIGNS
+        plane = (q_lo @ up + q_hi @ down, q_hi @ up + q_lo @ down)
+    else:  # one Bernstein pass bounds the joints (range) and the plane angles (ground)
+        low, high = PiecewisePoly(pp.x, pp.c @ JOINTS_AND_PLANE).piece_bounds(0)
+        tol = RTOL * np.maximum(np.abs(lo), np.abs(hi))
+        if not ((low[:, :dof] >= lo - tol).all() and (high[:, :dof] <= hi + tol).all()):
+            vio += law_violations(pp, 0, lo, hi, names, "position", "rad")
+        plane = (low[:, dof:], high[:, dof:])
     frames = [name for name, _ in arm.moving_frames]
-    if (frame_height_bounds(arm, low[:, dof:], high[:, dof:]) >= 0.0).all():
+    if (frame_height_bounds(arm, *plane) >= 0.0).all():
         return Verdict(sort_violations(vio), {}, robot, CHECKED["joint"])  # clear everywhere
 
     def evaluate(t, piece):
@@ -425,8 +445,8 @@ def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
 
 def _on_axis_check(arm: Arm, pp: PiecewisePoly) -> None:
     rho2 = _rho2(pp)
-    if rho2.piece_bounds(0)[0].min() > ON_AXIS**2:
-        return  # the hulls already keep clear of the axis
+    if len(pp.x) <= 65 and rho2.subdivided(8).piece_bounds(0)[0].min() > ON_AXIS**2:
+        return  # the hulls (of eighths of each piece: tight) already keep clear of the axis
     low, when = rho2.extrema(0, which="min")
     if low[0] <= ON_AXIS**2:
         t = float(when[0])
@@ -507,7 +527,8 @@ def _certify(arm: Arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int
     angle = np.ones(dof, dtype=bool)
     inf = np.full(dof, np.inf)
     reach = Check("reach", "c", 0, np.array([-1.0]), np.array([1.0]), np.ones(1), fatal=True)
-    checks = [reach, Check("angles", "q", 0, -inf, inf, np.ones(dof), angle=angle)]
+    angles = Check("angles", "q", 0, -inf, inf, np.ones(dof), angle=angle)
+    checks = [reach]
     ground = Check("ground", "z", 0, np.zeros(F), np.full(F, np.inf), np.ones(F))
     if F:
         checks.append(ground)
@@ -516,16 +537,23 @@ def _certify(arm: Arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int
         lim = robot[q]
         rate_checks[q] = Check(q, "q", nu, -lim, lim, lim.copy(), peak=True)
         checks.append(rate_checks[q])
+    lo, hi = arm.limits[:, 0], arm.limits[:, 1]
+    position = Check("position", "q", 0, lo, hi, np.maximum(np.abs(lo), np.abs(hi)),
+                     angle=angle)
     cover = Cover(path.evaluate, pp.x)
-    cover.refine(checks)
+    # the joints' range needs continuous angles: unwrap first when the models already allow
+    # it (then one pass settles everything), else refine them first
+    if cover.angles_accurate(angles):
+        cover.unwrap("q", angle, lo)
+        cover.refine([*checks, position])
+    else:
+        cover.refine([*checks, angles])
+        if not cover.fatal.any():
+            cover.unwrap("q", angle, lo)
+            cover.refine([position])
     if cover.fatal.any():
         i = int(np.argmax(cover.fatal))
         return None, (float(cover.m[i]), pitch, "out of reach")
-    lo, hi = arm.limits[:, 0], arm.limits[:, 1]
-    cover.unwrap("q", angle, lo)
-    span = np.maximum(np.abs(lo), np.abs(hi))
-    position = Check("position", "q", 0, lo, hi, span, angle=angle)
-    cover.refine([position])
     if cover.unresolved.any():
         i = int(np.argmax(cover.unresolved))
         t = float(cover.m[i])
@@ -585,12 +613,15 @@ class _TaskJoints:
                                         self.results["ground"]):
                 out.append(Violation("ground", v.axis, frames.index(v.axis), k * v.t0,
                                      k * v.t1, k * v.time, v.value, 0.0, "m"))
-        for i, offset in self.offsets.items():  # rigid with the tool: the tool's z, shifted
-            z = PiecewisePoly(pp.x, pp.c[:, :, 2:3]
-                              - np.eye(pp.c.shape[1])[None, :, :1] * offset)
-            out += [Violation("ground", frames[i], i, k * v.t0, k * v.t1, k * v.time, v.value,
-                              0.0, "m")
-                    for v in law_violations(z, 0, 0.0, np.inf, (frames[i],), "position", "m")]
+        if self.offsets:  # the frames rigid with the tool: the tool's z, shifted: exact
+            rigid = list(self.offsets)
+            c = np.repeat(pp.c[:, :, 2:3], len(rigid), axis=2)
+            c[:, 0, :] -= [self.offsets[i] for i in rigid]
+            names_rigid = [frames[i] for i in rigid]
+            out += [Violation("ground", v.axis, frames.index(v.axis), k * v.t0, k * v.t1,
+                              k * v.time, v.value, 0.0, "m")
+                    for v in law_violations(PiecewisePoly(pp.x, c), 0, 0.0, np.inf,
+                                            names_rigid, "position", "m")]
         for v in _path_impulses(self.cover, pp, self.robot, names):
             out.append(Violation(v.quantity, v.axis, v.index, k * v.t0, k * v.t1, k * v.time,
                                  v.value, v.limit, v.unit))
@@ -722,7 +753,8 @@ def plan(
         if q_start.shape != (arm.dof,):
             raise InvalidInputError(f"q_start must have shape ({arm.dof},)")
     law_options = _options(law, options)
-    robot = robot_limits(joint_limits, arm.vel_limits, arm.dof)
+    robot = _default_robot(arm) if joint_limits is None else \
+        robot_limits(joint_limits, arm.vel_limits, arm.dof)
 
     extra = {}
     if space == "joint":
@@ -749,9 +781,12 @@ def plan(
         axis_names = TASK_AXES
     _check_segments(W, UNITS[space][0])
     dim = W.shape[1]
-    resolved = _limits(limits, dim, space, arm)
-    if space == "joint":
-        resolved = resolved.minimum(robot)  # the robot's own limits bound the law too
+    if space == "joint" and limits is None and joint_limits is None:
+        resolved = _default_joint_limits(arm, dim)
+    else:
+        resolved = _limits(limits, dim, space, arm)
+        if space == "joint":
+            resolved = resolved.minimum(robot)  # the robot's own limits bound the law too
     boundary = _boundary(law, {"v0": v0, "v1": v1, "a0": a0, "a1": a1, "j0": j0, "j1": j1},
                          dim)
 
@@ -759,8 +794,9 @@ def plan(
     _check_duration(float(pp.x[-1]))
     limiting = info.get("active", ())
     if space == "joint":
+        monotone = via in law.monotone and not boundary
         verdict = _joint_space_verdict(arm, pp, _rate_checks(law, duration, resolved, robot),
-                                       robot)
+                                       robot, W if monotone else None)
     else:
         found = _task_joints(arm, pp, pitches, roll, q_ref, robot)
         path, cover = found.path, found.cover

@@ -178,6 +178,15 @@ class PiecewisePoly:
         lo, hi = self.piece_bounds(nu)
         return lo.min(axis=0), hi.max(axis=0)
 
+    def subdivided(self, k: int) -> PiecewisePoly:
+        """The same function on every piece cut in k equal parts (tighter hulls)."""
+        h = np.diff(self.x)
+        starts = (self.x[:-1, None] + h[:, None] * (np.arange(k) / k)[None]).ravel()
+        x = np.append(starts, self.x[-1])
+        piece = np.repeat(np.arange(len(h)), k)
+        c = self.taylor(starts, piece, self.degree).transpose(1, 0, 2)  # (m k, d + 1, D)
+        return PiecewisePoly(x, c)
+
     def piece_bounds(self, nu: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Enclosures (lo, hi), each (m, D), of p^(nu) on every piece (Bernstein hulls)."""
         dc = self.derivative_coefficients(nu)

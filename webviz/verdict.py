@@ -40,8 +40,10 @@ from .errors import InfeasibleError
 N = 3  # degree of the Taylor model on each interval; its remainder uses order N + 1
 SIGMA = 2.0  # safety factor on the remainder estimated from the order N + 1 coefficients
 RTOL = 1e-9  # a limit counts as exceeded beyond this relative margin
-PEAK_RTOL = 1e-6  # a check's largest peak (as a share of its limit) is located to this
+PEAK_RTOL = 1e-4  # a check's largest peak (as a share of its limit) is located to this:
+# a motion scaled onto the joints' limits is within 0.01 % of the fastest (never over)
 PEAK_RTOL_EACH = 1e-2  # and every component's peak to this share of max(peak, limit)
+EXCESS_RTOL = 1e-4  # a broken limit's worst excess is located to this share of the excess
 ORDERS = N + 2  # jet orders a check needs beyond its derivative order: 0 .. N + 1
 
 QUANTITY_WORDS = {"position": "position", "vel": "velocity", "acc": "acceleration",
@@ -135,7 +137,7 @@ class Verdict:
 
 
 def sort_violations(violations) -> tuple[Violation, ...]:
-    order = ("position", "ground", "vel", "acc", "jerk")
+    order = ("time", "position", "ground", "vel", "acc", "jerk")
     return tuple(sorted(violations, key=lambda v: (v.t0, order.index(v.quantity), v.index)))
 
 
@@ -242,6 +244,7 @@ class Cover:
             self.Fm[key] = arr[:, :, 1::2].reshape(arr.shape[0], -1, arr.shape[-1])
             self.Fb[key] = arr[:, :, 2::2].reshape(arr.shape[0], -1, arr.shape[-1])
         self.continuous: dict[str, np.ndarray] = {}  # key -> angle mask, once unwrapped
+        self._cache: dict[str, dict] = {}  # check name -> each settled interval's model
         self.unresolved = np.zeros(len(self.a), dtype=bool)
         self.fatal = np.zeros(len(self.a), dtype=bool)
 
@@ -340,6 +343,8 @@ class Cover:
         scale = tol / RTOL
         bounded = np.isfinite(lo) | np.isfinite(hi) | peak
         PL = np.zeros(len(lo))  # best lower bound of each component's peak |value|
+        worst_hi = np.zeros(len(lo))  # each component's largest excess seen at a node
+        worst_lo = np.zeros(len(lo))
         todo = np.nonzero(~self.fatal)[0]
         while len(todo):
             gm, ga, gb = self._rows(checks, todo)
@@ -368,6 +373,16 @@ class Cover:
                 out_lo = pmax + R < lo - tol
                 need |= ~(safe_hi | out_hi | precise)
                 need |= ~(safe_lo | out_lo | precise)
+                # where a limit breaks, its worst excess is located to EXCESS_RTOL
+                top = np.fmax(np.fmax(nodes[0], nodes[1]), nodes[2])
+                bottom = np.fmin(np.fmin(nodes[0], nodes[1]), nodes[2])
+                worst_hi = np.fmax(worst_hi, np.fmax.reduce(top - hi, axis=0))
+                worst_lo = np.fmax(worst_lo, np.fmax.reduce(lo - bottom, axis=0))
+                coarse = ~(r <= self.short)[:, None] & ~fatal
+                need |= coarse & (worst_hi > tol) & (pmax + R - hi > worst_hi * (1 + EXCESS_RTOL)) \
+                    & (R > 0.5 * EXCESS_RTOL * worst_hi)
+                need |= coarse & (worst_lo > tol) & (lo - pmin + R > worst_lo * (1 + EXCESS_RTOL)) \
+                    & (R > 0.5 * EXCESS_RTOL * worst_lo)
                 if peak.any():
                     top = np.maximum(np.abs(pmax), np.abs(pmin)) + R
                     each = (top > PL * (1 + PEAK_RTOL_EACH)) & (
@@ -381,6 +396,7 @@ class Cover:
             dead = ((above_true | below_true) & fatal).any(axis=1)
             self.fatal[todo[dead]] = True
             split = need.any(axis=1) & ~dead
+            self._remember(checks, todo[~split], gm, md, ~split)
             tiny_r = r <= self.min_r
             self.unresolved[todo[split & tiny_r]] = True
             split &= ~tiny_r
@@ -394,9 +410,10 @@ class Cover:
             todo = self._split(idx)
 
     def _split(self, idx: np.ndarray) -> np.ndarray:
-        """Cut intervals ``idx`` in ``k`` equal parts: 2, or 4 when few are cut (a round costs
-        about the same for a few points, and four parts settle a peak in fewer rounds)."""
-        k = 4 if len(idx) <= 32 else 2
+        """Cut intervals ``idx`` in ``k`` equal parts: 2, or 4 or 8 when few are cut (a round
+        costs about the same for a few points, and more parts settle a peak in fewer rounds:
+        the remainder falls as the part's length to the fourth)."""
+        k = 8 if len(idx) <= 8 else (4 if len(idx) <= 32 else 2)
         a, m, b, piece = self.a[idx], self.m[idx], self.b[idx], self.piece[idx]
         h = b - a
         frac = np.arange(2 * k + 1) / (2 * k)  # nodes of the parts: ends (even), middles (odd)
@@ -439,7 +456,42 @@ class Cover:
             self.Fb[key] = np.concatenate([Fb[:, keep], *(node(j) for j in ends[1:])], axis=1)
         self.unresolved = np.concatenate([self.unresolved[keep], np.zeros(k * n, bool)])
         self.fatal = np.concatenate([self.fatal[keep], np.zeros(k * n, bool)])
+        for entry in self._cache.values():  # the new intervals have no model yet
+            for name, arr in entry.items():
+                axis = 1 if name in ("nodes", "g") else 0
+                pad = np.zeros(arr.shape[:axis] + (k * n,) + arr.shape[axis + 1:], arr.dtype)
+                entry[name] = np.concatenate([np.compress(keep, arr, axis=axis), pad],
+                                             axis=axis)
         return np.arange(start, self.size)
+
+    def _remember(self, checks, idx, gm, md, sel) -> None:
+        """Keep the models of the settled intervals ``idx`` (rows ``sel`` of this round)."""
+        start = 0
+        for c in checks:
+            cols = slice(start, start + len(c.lo))
+            start += len(c.lo)
+            entry = self._cache.get(c.name)
+            if entry is None or entry["valid"].shape[0] != self.size:
+                C = len(c.lo)
+                entry = self._cache[c.name] = {
+                    "valid": np.zeros(self.size, bool),
+                    **{f: np.zeros((self.size, C)) for f in ("R", "pmax", "tmax", "pmin",
+                                                             "tmin")},
+                    "nodes": np.zeros((3, self.size, C)), "g": np.zeros((N + 1, self.size, C))}
+            entry["valid"][idx] = True
+            for f in ("R", "pmax", "tmax", "pmin", "tmin"):
+                entry[f][idx] = md[f][sel, cols]
+            entry["nodes"][:, idx] = md["nodes"][:, sel, cols]
+            entry["g"][:, idx] = gm[: N + 1][:, sel, cols]
+
+    def angles_accurate(self, check: Check) -> bool:
+        """Whether every interval's model of ``check`` (an angle check) is accurate to pi/4
+        already, so that ``unwrap`` may run before any refinement."""
+        gm, ga, gb = self._rows([check], np.arange(self.size))
+        M = np.maximum(np.maximum(np.abs(gm[N + 1]), np.abs(ga[N + 1])), np.abs(gb[N + 1]))
+        r = (0.5 * (self.b - self.a))[:, None]
+        with np.errstate(invalid="ignore", over="ignore"):
+            return bool(np.all(SIGMA * M * r ** (N + 1) <= math.pi / 8))
 
     # -- angles ---------------------------------------------------------------------------
 
@@ -479,6 +531,9 @@ class Cover:
             self.Fa[key], self.Fm[key], self.Fb[key] = (F[key][:, order] for F in
                                                         (self.Fa, self.Fm, self.Fb))
         self.unresolved, self.fatal = self.unresolved[order], self.fatal[order]
+        for entry in self._cache.values():
+            for name, arr in entry.items():
+                entry[name] = arr[:, order] if name in ("nodes", "g") else arr[order]
 
     def continuous_at(self, key: str, t: np.ndarray, raw: np.ndarray) -> np.ndarray:
         """Values ``raw`` (n, C) of ``key`` at times ``t``, moved by whole turns onto the
@@ -501,6 +556,13 @@ class Cover:
         """Each check's models over the final intervals, sorted in time."""
         order = np.argsort(self.a, kind="stable")
         self._reorder(order)
+        cached = [self._cache.get(c.name) for c in checks]
+        if all(e is not None and e["valid"].shape[0] == self.size and e["valid"].all()
+               for e in cached):  # every model is known from the refinement
+            return [Covered(self.a, self.b, self.m, e["g"],
+                            {f: e[f] for f in ("R", "pmax", "tmax", "pmin", "tmin", "nodes")},
+                            self.unresolved, self.fatal, c, self.T)
+                    for c, e in zip(checks, cached)]
         idx = np.arange(self.size)
         gm, ga, gb = self._rows(checks, idx)
         r = 0.5 * (self.b - self.a)

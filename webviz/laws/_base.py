@@ -60,6 +60,8 @@ class Law:
     summary: str
     options: tuple[Option, ...] = ()
     uses: tuple[str, ...] = ("vel", "acc", "jerk")  # the planned limits that shape the law
+    monotone: tuple[str, ...] = ()  # vias with every axis monotone between waypoints (at rest
+    # ends, no boundary derivatives given): then each axis stays between its waypoints' values
 
     def option(self, name: str) -> Option | None:
         return next((o for o in self.options if o.name == name), None)

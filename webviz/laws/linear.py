@@ -31,4 +31,4 @@ def build(spec: LawInput) -> Built:
 
 LAW = Law(name="linear", build=build, vias=("pass",), boundary=(),
           respects_limits=False, summary="constant velocity per segment; impulsive acceleration",
-          uses=("vel",))
+          uses=("vel",), monotone=("pass",))

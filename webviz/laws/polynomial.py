@@ -148,7 +148,7 @@ def _law(name: str, n: int, summary: str) -> Law:
     m = (n - 1) // 2
     boundary = tuple(f"{k}{e}" for k in ("v", "a", "j")[:m] for e in "01")
     return Law(name=name, build=lambda spec: _build(n, spec), vias=("stop", "pass"),
-               boundary=boundary, respects_limits=False, summary=summary)
+               boundary=boundary, respects_limits=False, summary=summary, monotone=("stop",))
 
 
 CUBIC = _law("cubic", 3, "cubic segments: continuous velocity, linear acceleration")

@@ -171,4 +171,5 @@ def _axis_coefficients(phases, q, x):
 
 
 LAW = Law(name="scurve", build=build, vias=("stop",), boundary=(), respects_limits=True,
-          summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised")
+          summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised",
+          monotone=("stop",))

@@ -69,4 +69,4 @@ def build(spec: LawInput) -> Built:
 
 LAW = Law(name="trapezoid", build=build, vias=("stop",), boundary=(), respects_limits=True,
           summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits",
-          uses=("vel", "acc"))
+          uses=("vel", "acc"), monotone=("stop",))
