@@ -143,10 +143,14 @@ PLAIN = {
 
 def bench_laws(quick: bool = False) -> dict:
     from .laws import METHODS
+    from .limits import Limits
     from .planning import plan
 
     q0, q1, T = BENCH_QA, BENCH_QB, 1.0
     W = np.stack([q0, q1])
+    # the seed had no acceleration or jerk limits: its 1 s motion breaks webviz's defaults, and
+    # describing violations exactly is not what its generators did; the verdict still runs
+    lim = Limits(acc=1e3, jerk=1e5)
     rounds = 20 if quick else 200
     cases, rows = {}, []
     classic = [m for m in METHODS if m in PLAIN]  # the laws a plain version exists for
@@ -154,7 +158,7 @@ def bench_laws(quick: bool = False) -> dict:
         group = {}
         for method in classic:
             group[f"{method}, {n} samples"] = (
-                lambda m=method, n=n: plan(m, W, duration=T, samples=n, on_violation="report"))
+                lambda m=method, n=n: plan(m, W, duration=T, samples=n, limits=lim))
             group[f"plain numpy {method}, {n} samples"] = (
                 lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
         timed = time_interleaved(group, rounds)
@@ -170,8 +174,8 @@ def bench_laws(quick: bool = False) -> dict:
                 row["speedup_vs_seed"] = seed / ours
             rows.append(row)
     big = time_interleaved({"quintic, 1,000,000 samples": lambda: plan(
-        "quintic", W, duration=T, samples=1_000_000, on_violation="report")},
-        2 if quick else 5, warmup=1)
+        "quintic", W, duration=T, samples=1_000_000, limits=lim)}, 2 if quick else 5,
+        warmup=1)
     cases.update(big)
     return {"cases": cases, "comparison": rows}
 

@@ -345,9 +345,10 @@ def _rate_checks(law, duration, limits, robot=None) -> list[tuple[int, np.ndarra
 
 def _rate_violations(pp, checks, names, space: str) -> list[Violation]:
     """Finite excesses of the law's rates, exact."""
-    out = []
+    out, fine = [], []
     for nu, lim in checks:
-        out += law_violations(pp, nu, -lim, lim, names, QUANTITIES[nu - 1], UNITS[space][nu])
+        out += law_violations(pp, nu, -lim, lim, names, QUANTITIES[nu - 1], UNITS[space][nu],
+                              fine=fine)
     return out
 
 

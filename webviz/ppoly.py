@@ -199,51 +199,69 @@ class PiecewisePoly:
     def spans(self, nu: int, lo: np.ndarray, hi: np.ndarray, tol: np.ndarray) -> list[tuple]:
         """Where p^(nu) leaves [lo - tol, hi + tol] (per axis; +-inf for no bound), exactly:
         a list of (axis, t0, t1, time of the largest excess, value there), one per contiguous
-        stretch, in time order per axis."""
+        stretch, in time order per axis. Roots are found for all pieces, axes and both sides
+        at once (and the critical points once, where a stretch needs its peak)."""
         dc = self.derivative_coefficients(nu)
         m, d1, D = dc.shape
         h = np.diff(self.x)
-        unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])
-        bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
-        crit = self.derivative_coefficients(nu + 1) if d1 > 1 else None
-        out = []
-        for d in range(D):
-            stretches = []  # (t0, t1, t_peak, value, excess)
-            for sign, bound in ((1.0, hi[d] + tol[d]), (-1.0, lo[d] - tol[d])):
-                if not np.isfinite(bound):
-                    continue
-                over = (sign * bern[:, :, d] - sign * bound > 0).any(axis=1)
-                for i in np.nonzero(over)[0]:
-                    coef = dc[i, :, d].copy()
-                    g = sign * coef
-                    g[0] -= sign * bound  # g > 0: outside
-                    cuts = [0.0, h[i]]
-                    if d1 > 1:
-                        r = _unit_roots(g[None, :, None], h[i:i + 1])[0, 0]
-                        cuts += [float(v) for v in r[~np.isnan(r)]]
-                    cuts = np.unique(np.clip(cuts, 0.0, h[i]))
-                    for a, b in zip(cuts[:-1], cuts[1:]):
-                        mid = 0.5 * (a + b)
-                        if np.polyval(g[::-1], mid) <= 0:
-                            continue
-                        cand = [a, b, mid]
-                        if crit is not None and crit.shape[1] > 1:
-                            rc = _unit_roots(crit[i:i + 1, :, d:d + 1], h[i:i + 1])[0, 0]
-                            cand += [float(v) for v in rc[~np.isnan(rc)] if a <= v <= b]
-                        vals = [np.polyval(coef[::-1], tau) for tau in cand]
-                        k = int(np.argmax([sign * v for v in vals]))
-                        stretches.append((self.x[i] + a, self.x[i] + b, self.x[i] + cand[k],
-                                          float(vals[k]), sign * vals[k] - sign * bound))
-            stretches.sort()
-            merged = []
-            for s in stretches:
-                if merged and s[0] <= merged[-1][1] + 1e-12 * max(self.duration, 1e-300):
-                    last = merged[-1]
-                    best = last if last[4] >= s[4] else s
-                    merged[-1] = (last[0], max(last[1], s[1]), best[2], best[3], best[4])
-                else:
-                    merged.append(s)
-            out += [(d, s[0], s[1], s[2], s[3]) for s in merged]
+        parts = []  # per side: (sign, bound (D,), candidate pieces, axes)
+        for sign, bound in ((1.0, hi + tol), (-1.0, lo - tol)):
+            bound = np.broadcast_to(np.asarray(bound, dtype=float), (D,))
+            ok = np.isfinite(bound)
+            if not ok.any():
+                continue
+            g = sign * dc
+            unit = g * (h[:, None, None] ** np.arange(d1)[None, :, None])
+            bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit).max(axis=1)
+            pieces, axes = np.nonzero((bern - sign * np.where(ok, bound, 0.0) > 0) & ok)
+            if len(pieces):
+                parts.append((sign, bound, pieces, axes))
+        if not parts:
+            return []
+        coef = np.concatenate([sign * dc[p_, :, a_] for sign, _, p_, a_ in parts])  # (n, d1)
+        coef[:, 0] -= np.concatenate([sign * bound[a_] for sign, bound, _, a_ in parts])
+        side = np.concatenate([np.full(len(p_), sign) for sign, _, p_, _ in parts])
+        pieces = np.concatenate([p_ for _, _, p_, _ in parts])
+        axes = np.concatenate([a_ for _, _, _, a_ in parts])
+        excess0 = np.concatenate([sign * bound[a_] for sign, bound, _, a_ in parts])
+        hp = h[pieces]
+        roots = (_unit_roots(coef[:, :, None], hp)[:, 0, :] if d1 > 1
+                 else np.zeros((len(pieces), 0)))
+        cuts = np.concatenate([np.zeros((len(pieces), 1)), roots, hp[:, None]], axis=1)
+        cuts = np.minimum(np.sort(np.where(np.isnan(cuts), np.inf, cuts), axis=1), hp[:, None])
+        mids = 0.5 * (cuts[:, :-1] + cuts[:, 1:])
+        val = np.einsum("nk,njk->nj", coef, mids[:, :, None] ** np.arange(d1)[None, None, :])
+        inside = (val > 0) & (cuts[:, 1:] > cuts[:, :-1])
+        hit = inside.any(axis=1)
+        croot = np.full((len(pieces), max(d1 - 2, 0)), np.nan)
+        crit = self.derivative_coefficients(nu + 1) if d1 > 2 else None
+        if crit is not None and hit.any():  # the critical points, where a stretch needs them
+            croot[hit] = _unit_roots(crit[pieces[hit], :, axes[hit]][:, :, None],
+                                     hp[hit])[:, 0, :]
+        raw = dc[pieces, :, axes]  # (n, d + 1): the derivative itself, for the peak
+        found = []  # (axis, t0, t1, t_peak, value, excess)
+        for i, j in zip(*np.nonzero(inside)):
+            a, b = cuts[i, j], cuts[i, j + 1]
+            cand = np.concatenate([[a, b, 0.5 * (a + b)],
+                                   croot[i][(croot[i] >= a) & (croot[i] <= b)]])
+            vals = (cand[:, None] ** np.arange(d1)) @ raw[i]
+            k = int(np.argmax(side[i] * vals))
+            x0 = self.x[pieces[i]]
+            found.append((int(axes[i]), x0 + a, x0 + b, x0 + cand[k], float(vals[k]),
+                          side[i] * vals[k] - excess0[i]))
+        found.sort()
+        out, last = [], None
+        gap = 1e-12 * max(self.duration, 1e-300)
+        for s_ in found:
+            if last is not None and s_[0] == last[0] and s_[1] <= last[2] + gap:
+                best = last if last[5] >= s_[5] else s_
+                last = (last[0], last[1], max(last[2], s_[2]), best[3], best[4], best[5])
+                continue
+            if last is not None:
+                out.append(last[:5])
+            last = s_
+        if last is not None:
+            out.append(last[:5])
         return out
 
     def peak_ratio(self, nu: int, limit: np.ndarray) -> float:

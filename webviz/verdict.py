@@ -145,19 +145,26 @@ def sort_violations(violations) -> tuple[Violation, ...]:
 
 
 def law_violations(pp, nu: int, lo, hi, names, quantity: str, unit: str,
-                   rtol: float = RTOL) -> list[Violation]:
-    """Exact excesses of the law's nu-th derivative beyond [lo, hi] (per axis)."""
+                   rtol: float = RTOL, fine=None) -> list[Violation]:
+    """Exact excesses of the law's nu-th derivative beyond [lo, hi] (per axis). ``fine``: a
+    list holding ``pp.subdivided(4)`` once made (callers checking several orders share it)."""
     lo = np.broadcast_to(np.asarray(lo, dtype=float), (pp.dim,))
     hi = np.broadcast_to(np.asarray(hi, dtype=float), (pp.dim,))
-    scale = np.where(np.isfinite(hi), np.abs(hi), 0.0)
-    scale = np.maximum(scale, np.where(np.isfinite(lo), np.abs(lo), 0.0))
+    with np.errstate(invalid="ignore"):  # inf - inf where a side has no bound
+        scale = np.fmax(np.where(np.isinf(hi), 0.0, np.abs(hi)),
+                        np.where(np.isinf(lo), 0.0, np.abs(lo)))
     tol = rtol * np.maximum(scale, 1e-300)
+    lo_t, hi_t = lo - tol, hi + tol
     bl, bh = pp.bounds(nu)
-    if np.all(bl >= lo - tol) and np.all(bh <= hi + tol):
+    if (bl >= lo_t).all() and (bh <= hi_t).all():
         return []  # the Bernstein hulls already lie inside: certified, no root finding
-    low, _, high, _ = pp.extrema(nu)
-    if np.all(low >= lo - tol) and np.all(high <= hi + tol):
-        return []
+    if len(pp.x) <= 257:  # hulls of quarter pieces are much tighter (a quintic's speed bump:
+        fine = [] if fine is None else fine  # 5 D/T whole, 2 D/T in quarters, 1.875 true)
+        if not fine:
+            fine.append(pp.subdivided(4))
+        bl, bh = fine[0].bounds(nu)
+        if (bl >= lo_t).all() and (bh <= hi_t).all():
+            return []
     out = []
     for axis, t0, t1, tp, value in pp.spans(nu, lo, hi, tol):
         if quantity == "position":
