@@ -13,28 +13,17 @@ from dataclasses import replace
 
 import numpy as np
 
-from webviz.kinematics import ik, tool_pose
+from webviz.kinematics import dh_frames, ik, tool_pose
 
 
 def dh_heights(arm, q) -> np.ndarray:
     """Heights (..., 4) of the elbow, the wrist, the wrist-roll origin and the tool centre
-    point, from the standard DH product of the seed's table (``arm.dh``)."""
-    q = np.asarray(q, dtype=float)
-    T = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4)).copy()
-    frames = []
-    for i, (offset, d, a, alpha) in enumerate(arm.dh):
-        th = q[..., i] + offset
-        ct, st, ca, sa = np.cos(th), np.sin(th), math.cos(alpha), math.sin(alpha)
-        H = np.zeros(q.shape[:-1] + (4, 4))
-        H[..., 0, 0], H[..., 0, 1], H[..., 0, 2], H[..., 0, 3] = ct, -st * ca, st * sa, a * ct
-        H[..., 1, 0], H[..., 1, 1], H[..., 1, 2], H[..., 1, 3] = st, ct * ca, -ct * sa, a * st
-        H[..., 2, 1], H[..., 2, 2], H[..., 2, 3] = sa, ca, d
-        H[..., 3, 3] = 1.0
-        T = T @ H
-        frames.append(T.copy())
-    wrist = frames[2][..., 2, 3]
-    roll_origin = wrist + arm.lengths[3] * frames[4][..., 2, 2]
-    return np.stack([frames[1][..., 2, 3], wrist, roll_origin, frames[4][..., 2, 3]], axis=-1)
+    point, from the standard DH product of the seed's table (``dh_frames``), not the FK the
+    verdict uses."""
+    F = dh_frames(arm, q)
+    wrist = F[..., 2, 2, 3]
+    roll_origin = wrist + arm.lengths[3] * F[..., 4, 2, 2]
+    return np.stack([F[..., 1, 2, 3], wrist, roll_origin, F[..., 4, 2, 3]], axis=-1)
 
 
 def dense_joints(dense):

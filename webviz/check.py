@@ -36,7 +36,7 @@ import numpy as np
 from ._checks import finite_array
 from .arm import Arm
 from .errors import InvalidInputError
-from .limits import Limits, robot_limits
+from .limits import Limits, as_limits, robot_limits
 from .verdict import RTOL, Violation, sort_violations
 
 QUANTITIES = ("vel", "acc", "jerk")
@@ -97,12 +97,7 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
     else:
         raise InvalidInputError(f"check() takes a CSV path, a Trajectory or a mapping of "
                                 f"columns, got {type(source).__name__}")
-    if isinstance(limits, dict):
-        limits = Limits(**limits)
-    elif limits is None:
-        limits = Limits()
-    elif not isinstance(limits, Limits):
-        raise InvalidInputError(f"limits must be a webviz.Limits, got {type(limits).__name__}")
+    limits = as_limits("limits", limits)
     fields = {q: getattr(limits, q) for q in QUANTITIES}
     for q in ("acc", "jerk"):  # what the caller leaves out, the sidecar may have recorded
         if fields[q] is None:

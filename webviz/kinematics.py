@@ -125,8 +125,14 @@ def dh_fk(arm: Arm, q) -> np.ndarray:
 
     Slower; kept as the seed's definition that ``fk`` and the URDF are tested against.
     """
+    return dh_frames(arm, q)[..., -1, :, :]
+
+
+def dh_frames(arm: Arm, q) -> np.ndarray:
+    """Every partial product H1...Hi of the DH table (..., dof, 4, 4): the DH frames."""
     q = _joints(arm, q)
     T = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4)).copy()
+    frames = []
     for i, (offset, d, a, alpha) in enumerate(arm.dh):
         th = q[..., i] + offset
         ct, st, ca, sa = np.cos(th), np.sin(th), math.cos(alpha), math.sin(alpha)
@@ -136,7 +142,8 @@ def dh_fk(arm: Arm, q) -> np.ndarray:
         H[..., 2, 1], H[..., 2, 2], H[..., 2, 3] = sa, ca, d
         H[..., 3, 3] = 1.0
         T = T @ H
-    return T
+        frames.append(T)
+    return np.stack(frames, axis=-3)
 
 
 def jacobian(arm: Arm, q) -> np.ndarray:

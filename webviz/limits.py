@@ -104,23 +104,28 @@ class ResolvedLimits:
         return ResolvedLimits(**out)
 
 
+def as_limits(name: str, value) -> Limits:
+    """``value`` (None, a ``Limits`` or a dict with vel / acc / jerk) as a ``Limits``."""
+    if value is None:
+        return Limits()
+    if isinstance(value, dict):
+        unknown = set(value) - set(QUANTITIES)
+        if unknown:
+            raise InvalidInputError(f"{name} has unknown key(s) {sorted(unknown)}; "
+                                    "use vel, acc, jerk")
+        return Limits(**value)
+    if not isinstance(value, Limits):
+        raise InvalidInputError(f"{name} must be a webviz.Limits, got {type(value).__name__}")
+    return value
+
+
 def robot_limits(joint_limits, vel_default: np.ndarray, dof: int) -> dict:
     """The robot's joint rate limits: {"vel": (dof,), "acc": (dof,) or None, "jerk": ...}.
 
     ``joint_limits`` is None, a ``Limits`` or a dict with vel / acc / jerk; the speed defaults
     to the URDF's, acceleration and jerk to none.
     """
-    if joint_limits is None:
-        joint_limits = Limits()
-    elif isinstance(joint_limits, dict):
-        unknown = set(joint_limits) - set(QUANTITIES)
-        if unknown:
-            raise InvalidInputError(f"joint_limits has unknown key(s) {sorted(unknown)}; "
-                                    "use vel, acc, jerk")
-        joint_limits = Limits(**joint_limits)
-    elif not isinstance(joint_limits, Limits):
-        raise InvalidInputError(f"joint_limits must be a webviz.Limits, got "
-                                f"{type(joint_limits).__name__}")
+    joint_limits = as_limits("joint_limits", joint_limits)
     out = {}
     for field in QUANTITIES:
         value = getattr(joint_limits, field)

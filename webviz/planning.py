@@ -65,7 +65,7 @@ from .kinematics import (
     tool_target,
 )
 from .laws import LAWS, LawInput, get_law
-from .limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits, robot_limits
+from .limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits, as_limits, robot_limits
 from .ppoly import PiecewisePoly
 from .trajectory import SPACES, TASK_AXES, Trajectory, frozen
 from .verdict import (
@@ -121,15 +121,7 @@ def _duration(duration) -> float | None:
 def _limits(limits, dim: int, space: str, arm: Arm):
     if limits is None:
         return _default_limits(arm, space, dim)
-    if isinstance(limits, dict):
-        unknown = set(limits) - set(QUANTITIES)
-        if unknown:
-            raise InvalidInputError(f"limits has unknown key(s) {sorted(unknown)}; "
-                                    "use vel, acc, jerk")
-        limits = Limits(**limits)
-    elif not isinstance(limits, Limits):
-        raise InvalidInputError(f"limits must be a webviz.Limits, got {type(limits).__name__}")
-    return limits.resolve(dim, _defaults(arm, space))
+    return as_limits("limits", limits).resolve(dim, _defaults(arm, space))
 
 
 def _defaults(arm: Arm, space: str) -> dict:
