@@ -22,7 +22,7 @@ def dh_heights(arm, q) -> np.ndarray:
     verdict uses."""
     F = dh_frames(arm, q)
     wrist = F[..., 2, 2, 3]
-    roll_origin = wrist + arm.lengths[3] * F[..., 4, 2, 2]
+    roll_origin = wrist + arm.family.lengths[3] * F[..., 4, 2, 2]
     return np.stack([F[..., 1, 2, 3], wrist, roll_origin, F[..., 4, 2, 3]], axis=-1)
 
 
@@ -69,7 +69,7 @@ def silent_excesses(traj, dense, rtol: float = 1e-6) -> list[tuple]:
         vlim = np.minimum(vlim, traj.limits.vel)
     speed = np.diff(q, axis=0) / np.diff(t)[:, None]  # mean values: never above the peak
     z = dh_heights(arm, q)
-    frames = [name for name, _ in arm.moving_frames]
+    frames = [name for name, _ in arm.family.moving_frames]
     for j, name in enumerate(arm.joint_names):
         tol = rtol * max(abs(lo[j]), abs(hi[j]))
         for i in np.nonzero((q[:, j] < lo[j] - tol) | (q[:, j] > hi[j] + tol))[0]:

@@ -24,7 +24,7 @@ REFERENCE_LIMITS = [
 def test_builtin_arm_matches_the_reference(arm):
     assert arm.dof == 5
     assert arm.joint_names == ("base_yaw", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
-    assert arm.lengths == REFERENCE_LENGTHS
+    assert arm.family.lengths == REFERENCE_LENGTHS
     np.testing.assert_allclose(arm.limits, REFERENCE_LIMITS, rtol=0, atol=1e-15)
     np.testing.assert_allclose(arm.vel_limits, 2 * math.pi, rtol=0, atol=1e-15)
     assert arm.limits.shape == (5, 2)
@@ -69,7 +69,7 @@ def test_another_urdf_of_the_family(tmp_path):
     path = tmp_path / "long.urdf"
     path.write_text(text)
     arm = webviz.load_arm(path)
-    assert arm.lengths[1] == 0.2
+    assert arm.family.lengths[1] == 0.2
     assert arm.limits[3, 1] == 2.5
     np.testing.assert_allclose(webviz.fk(arm, np.zeros(5))[:3, 3],
                                [0, 0, 0.155 + 0.2 + 0.095 + 0.16],
@@ -78,7 +78,7 @@ def test_another_urdf_of_the_family(tmp_path):
 
 @pytest.mark.parametrize("content, message", [
     ("not xml at all", "is not a readable URDF"),
-    ("<robot name='x'><link name='a'/></robot>", "no link named 'tool'"),
+    ("<robot name='x'><link name='a'/></robot>", "no movable joint between the root link 'a'"),
 ])
 def test_bad_files_are_refused_with_the_reason(tmp_path, content, message):
     path = tmp_path / "bad.urdf"
@@ -95,12 +95,19 @@ def test_missing_file_is_named(tmp_path):
         webviz.load_arm(tmp_path)
 
 
-def test_a_urdf_of_another_family_names_the_joint(tmp_path):
+def test_a_urdf_of_another_geometry_is_any_chain_without_the_familys_extras(tmp_path):
     text = default_urdf().read_text().replace('<axis xyz="0 1 0"/>', '<axis xyz="1 0 0"/>')
     path = tmp_path / "other.urdf"
     path.write_text(text)
-    with pytest.raises(webviz.InvalidInputError, match="joint 'elbow'.*axis"):
-        webviz.load_arm(path)
+    other = webviz.load_arm(path)
+    assert other.family is None and other.dof == 5
+    q = np.random.default_rng(0).uniform(-1, 1, (50, 5))
+    from webviz import chain
+
+    np.testing.assert_allclose(webviz.fk(other, q), chain.fk(other, q), rtol=0, atol=0)
+    with pytest.raises(webviz.InvalidInputError, match="no analytic IK.*ik_numeric"):
+        webviz.ik(other, webviz.fk(other, q[0]))
+    assert webviz.ik_numeric(other, webviz.fk(other, q[0])).converged
 
 
 def test_golden_zero_configuration(arm):

@@ -31,7 +31,7 @@ def test_dh_rows_are_the_seeds(arm):
     h = np.pi / 2
     expected = [[0, l1, 0, h], [h, 0, l2, np.pi], [0, 0, l3, np.pi], [-h, 0, 0, -h],
                 [0, l4 + l5, 0, 0]]
-    np.testing.assert_allclose(arm.dh, expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(arm.family.dh, expected, rtol=0, atol=1e-15)
 
 
 def test_batched_shapes_and_consistency(arm, rng):

@@ -82,7 +82,7 @@ def test_near_singular_configurations_stay_correct(arm, rng):
 def test_matches_a_literal_enumeration_of_the_seeds_eight_combinations(arm, rng):
     """The seed's derivation, written out naively: 2 (q1) x 2 (r sign) x 2 (elbow) candidates,
     each checked with fk. It must give the same solution set as ik()."""
-    l1, l2, l3, l4, l5 = arm.lengths
+    l1, l2, l3, l4, l5 = arm.family.lengths
     q = random_q(arm, rng, 2000)
     T = webviz.fk(arm, q)
     S = webviz.ik(arm, T)
@@ -98,7 +98,7 @@ def test_matches_a_literal_enumeration_of_the_seeds_eight_combinations(arm, rng)
                     continue
                 for q3 in (math.acos(c), -math.acos(c)):
                     phi2 = math.atan2(r, s) - math.atan2(l3 * math.sin(q3), l2 + l3 * math.cos(q3))
-                    R03 = webviz.kinematics._rz(q1) @ webviz.kinematics._ry(phi2 + q3)
+                    R03 = webviz.arm5._rz(q1) @ webviz.arm5._ry(phi2 + q3)
                     R35 = R03.T @ R  # Ry(-q4) Rz(q5)
                     q4 = -math.atan2(R35[0, 2], R35[2, 2])
                     q5 = math.atan2(R35[1, 0], R35[1, 1])
@@ -135,7 +135,7 @@ def test_unreachable_poses_have_no_solutions(arm, rng):
     n = 2000
     direction = rng.normal(size=(n, 3))
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
-    far = np.array([0.0, 0.0, arm.lengths[0]]) + direction * rng.uniform(0.36, 2.0, (n, 1))
+    far = np.array([0.0, 0.0, arm.family.lengths[0]]) + direction * rng.uniform(0.36, 2.0, (n, 1))
     T = webviz.tool_pose(far, rng.uniform(-np.pi, np.pi, n), rng.uniform(-np.pi, np.pi, n))
     assert np.isnan(webviz.ik(arm, T)).all()
 
@@ -143,13 +143,13 @@ def test_unreachable_poses_have_no_solutions(arm, rng):
 def test_poses_inside_the_shoulder_have_no_solutions(arm, rng):
     """The wrist can come no closer to the shoulder than |l2 - l3|: poses whose wrist lies inside
     that core (in the shoulder housing) are unreachable whatever the orientation."""
-    l1, l2, l3, l4, l5 = arm.lengths
+    l1, l2, l3, l4, l5 = arm.family.lengths
     n = 2000
     direction = rng.normal(size=(n, 3))
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     wrist = np.array([0, 0, l1]) + direction * rng.uniform(0, abs(l2 - l3) * 0.99, (n, 1))
     pitch = rng.uniform(-np.pi, np.pi, n)
-    R = webviz.kinematics._rz(np.arctan2(wrist[:, 1], wrist[:, 0])) @ webviz.kinematics._ry(
+    R = webviz.arm5._rz(np.arctan2(wrist[:, 1], wrist[:, 0])) @ webviz.arm5._ry(
         np.pi / 2 - pitch)  # approach in the vertical plane through the wrist: holdable
     T = np.tile(np.eye(4), (n, 1, 1))
     T[:, :3, :3] = R
@@ -161,7 +161,7 @@ def test_orientation_a_5dof_arm_cannot_hold_has_no_solution(arm, rng):
     q = random_q(arm, rng, 500)
     T = webviz.fk(arm, q)
     # turn the tool about the vertical through the tool point: the approach leaves the plane
-    twist = webviz.kinematics._rz(np.full(500, 0.3))
+    twist = webviz.arm5._rz(np.full(500, 0.3))
     T_bad = T.copy()
     T_bad[:, :3, :3] = twist @ T[:, :3, :3]
     S = webviz.ik(arm, T_bad)
@@ -224,7 +224,7 @@ def test_folded_elbow_of_an_arm_whose_limits_allow_it(tmp_path):
     path = tmp_path / "folding.urdf"
     path.write_text(text)
     arm = webviz.load_arm(path)
-    assert arm.lengths[1] == arm.lengths[2] == 0.095
+    assert arm.family.lengths[1] == arm.family.lengths[2] == 0.095
     q = np.array([[0.3, 0.4, np.pi, 0.2, 0.1], [0.3, 0.4, -np.pi, -0.2, 0.1],
                   [0.0, 0.7, np.pi, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.5]])
     found, singular = check_round_trip(arm, q)

@@ -43,11 +43,30 @@ def test_unreachable_targets_are_reported_not_hidden(arm):
     assert arm.within_limits(r.q)
     with pytest.raises(webviz.NotConvergedError, match="did not converge: error"):
         r.solution()
-    # an orientation a 5-DOF arm cannot hold, at a reachable position
+
+def test_an_orientation_a_5dof_arm_cannot_hold_gets_the_nearest_it_can(arm):
     T = webviz.fk(arm, np.array([0.3, 0.5, 0.4, 0.2, 0.1]))
-    T[:3, :3] = webviz.kinematics._rz(0.5) @ T[:3, :3]
-    r = webviz.ik_numeric(arm, T, restarts=5)
-    assert not r.converged and r.orientation_error > 1e-3
+    T[:3, :3] = webviz.arm5._rz(0.5) @ T[:3, :3]
+    r = webviz.ik_numeric(arm, T, restarts=40)
+    assert r.converged and r.solved == "position and the nearest orientation"
+    assert r.position_error <= 1e-9 and r.orientation_error > 1e-3
+    np.testing.assert_allclose(webviz.fk(arm, r.q)[:3, 3], T[:3, 3], rtol=0, atol=1e-9)
+    # at least as near as the family's own projection (turned about the vertical)
+    target = webviz.tool_target(T)
+    projected = webviz.tool_pose(target.position, target.pitch, target.roll)
+    assert len(webviz.ik(arm, projected))
+    angle = np.arccos(np.clip((np.trace(projected[:3, :3].T @ T[:3, :3]) - 1) / 2, -1, 1))
+    assert r.orientation_error <= angle + 1e-9
+    # and stationary: no small motion that keeps the position turns the tool nearer
+    J = webviz.jacobian(arm, r.q)
+    _, s, Vt = np.linalg.svd(J[:3])
+    for direction in Vt[3:]:
+        for h in (1e-4, -1e-4):
+            q = r.q + h * direction
+            fix = webviz.ik_numeric(arm, webviz.fk(arm, q)[:3, 3], q0=q, position_only=True)
+            R = webviz.fk(arm, fix.q)[:3, :3]
+            a = np.arccos(np.clip((np.trace(R.T @ T[:3, :3]) - 1) / 2, -1, 1))
+            assert a >= r.orientation_error - 1e-7
 
 
 def test_result_is_frozen_and_seeded(arm):

@@ -82,7 +82,7 @@ def test_the_ground_is_checked_in_joint_space():
     lows = {v.axis: v for v in traj.verdict.violations if v.quantity == "ground"}
     t = np.linspace(0, traj.duration, 20001)
     z = dh_heights(arm, traj.at(t, (0,))[0])
-    for k, (name, _) in enumerate(arm.moving_frames):  # exactly the frames that go below
+    for k, (name, _) in enumerate(arm.family.moving_frames):  # exactly the frames that go below
         assert (name in lows) == bool((z[:, k] < 0).any()), name
         if name in lows:
             v = lows[name]

@@ -1,5 +1,6 @@
 """webviz: a browser lab for robot-arm trajectories, and the planning back end behind it."""
 
+from . import robots as robots
 from .arm import Arm as Arm
 from .arm import load_arm as load_arm
 from .check import Report as Report

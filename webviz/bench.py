@@ -479,10 +479,11 @@ def bench_verdict(quick: bool = False) -> dict:
 def sampled_plan(method: str, W, space: str, samples: int):
     """The plan without the verdict, as webviz planned before it (see ``bench_verdict``):
     (t, joints (N, dof)). Seed-family arm, default limits, tool positions in task space."""
-    from .kinematics import ik_jets
+    from .arm5 import ik_jets
     from .laws import LAWS, LawInput
     from .limits import robot_limits
-    from .planning import _limits, default_arm, pitch_candidates
+    from .planning import _limits, default_arm
+    from .robot_arm5 import pitch_candidates
 
     arm = default_arm()
     law = LAWS[method]

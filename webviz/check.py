@@ -40,7 +40,6 @@ from .limits import Limits, as_limits, robot_limits
 from .verdict import RTOL, Violation, sort_violations
 
 QUANTITIES = ("vel", "acc", "jerk")
-UNITS = ("rad", "rad/s", "rad/s²", "rad/s³")
 EPS = np.finfo(float).eps
 MAX_BYTES = 1_000_000_000
 
@@ -186,7 +185,7 @@ def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
     # range at every sample
     lo, hi = arm.limits[:, 0], arm.limits[:, 1]
     tol = RTOL * np.maximum(np.abs(lo), np.abs(hi))
-    out += _runs("position", names, t, q, lo - tol, hi + tol, lo, hi, UNITS[0])
+    out += _runs("position", names, t, q, lo - tol, hi + tol, lo, hi, arm.units(0))
     # rates: the given columns, and divided differences of the next lower order available
     series = {0: q}
     for k, qname in enumerate(QUANTITIES, start=1):
@@ -201,17 +200,17 @@ def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
         bound = lim * (1 + RTOL)
         if k in series:
             out += _runs(qname, names, t, np.abs(series[k]), -np.inf, bound, -lim, lim,
-                         UNITS[k])
+                         arm.units(k))
         base = max(j for j in series if j < k)
         mean_t, mean_v, noise = _divided(t, series[base], k - base, good)
         if len(mean_t):
             out += _runs(qname, names, mean_t, np.abs(mean_v), -np.inf, bound + noise, -lim,
-                         lim, UNITS[k])
+                         lim, arm.units(k))
     # the ground
-    from .kinematics import frame_heights
+    from .chain import frame_heights, moving_frames
 
-    z = frame_heights(arm, q[None])[0]  # (n, frames)
-    frames = [name for name, _ in arm.moving_frames]
+    z = frame_heights(arm, q)  # (n, frames)
+    frames = [name for name, _, _ in moving_frames(arm)]
     out += _runs("ground", frames, t, z, np.full(len(frames), -1e-9), np.inf,
                  np.zeros(len(frames)), np.inf, "m")
     checked.append("ground")
@@ -243,7 +242,8 @@ def _divided(t, x, order: int, good):
 
 
 def _runs(quantity, names, t, values, lo, hi, lim_lo, lim_hi, unit) -> list[Violation]:
-    """One violation per run of consecutive samples outside [lo, hi] (per column)."""
+    """One violation per run of consecutive samples outside [lo, hi] (per column); ``unit``:
+    one for every column, or one per column."""
     values = np.asarray(values)
     lo = np.broadcast_to(lo, values.shape)
     hi = np.broadcast_to(hi, values.shape)
@@ -264,7 +264,8 @@ def _runs(quantity, names, t, values, lo, hi, lim_lo, lim_hi, unit) -> list[Viol
             else:
                 limit = float(np.broadcast_to(lim_hi, values.shape[1:])[j])
             out.append(Violation(quantity, names[j], int(j), float(t[run[0]]),
-                                 float(t[run[-1]]), float(t[k]), value, limit, unit))
+                                 float(t[run[-1]]), float(t[k]), value, limit,
+                                 unit if isinstance(unit, str) else unit[j]))
     return out
 
 

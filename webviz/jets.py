@@ -143,3 +143,25 @@ def sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def cos(x: np.ndarray) -> np.ndarray:
     return sin_cos(x)[1]
+
+
+_PAIRS: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+def _pairs(K: int):
+    """Index pairs (i, j), i + j <= K, sorted by i + j, and where each order starts."""
+    got = _PAIRS.get(K)
+    if got is None:
+        i, j = np.array([(a, n - a) for n in range(K + 1) for a in range(n + 1)]).T
+        starts = np.array([n * (n + 1) // 2 for n in range(K + 1)])
+        got = _PAIRS[K] = (i, j, starts)
+    return got
+
+
+def cauchy(f, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """w[n] = sum_i f(u[i], v[n - i]) for a bilinear f that broadcasts over leading axes
+    (np.multiply, np.matmul, np.cross, ...): all pairs in one call, summed order by order."""
+    K = min(len(u), len(v)) - 1
+    i, j, starts = _pairs(K)
+    terms = f(u[i], v[j])
+    return np.add.reduceat(terms, starts, axis=0)

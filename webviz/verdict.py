@@ -146,8 +146,9 @@ def sort_violations(violations) -> tuple[Violation, ...]:
 
 def law_violations(pp, nu: int, lo, hi, names, quantity: str, unit: str,
                    rtol: float = RTOL, fine=None) -> list[Violation]:
-    """Exact excesses of the law's nu-th derivative beyond [lo, hi] (per axis). ``fine``: a
-    list holding ``pp.subdivided(4)`` once made (callers checking several orders share it)."""
+    """Exact excesses of the law's nu-th derivative beyond [lo, hi] (per axis). ``unit``: one
+    for every axis, or one per axis. ``fine``: a list holding ``pp.subdivided(4)`` once made
+    (callers checking several orders share it)."""
     lo = np.broadcast_to(np.asarray(lo, dtype=float), (pp.dim,))
     hi = np.broadcast_to(np.asarray(hi, dtype=float), (pp.dim,))
     with np.errstate(invalid="ignore"):  # inf - inf where a side has no bound
@@ -173,7 +174,8 @@ def law_violations(pp, nu: int, lo, hi, names, quantity: str, unit: str,
         else:
             limit, shown = hi[axis], abs(value)
         out.append(Violation(quantity, names[axis], int(axis), float(t0), float(t1), float(tp),
-                             float(shown), float(limit), unit))
+                             float(shown), float(limit),
+                             unit if isinstance(unit, str) else unit[axis]))
     return out
 
 

@@ -19,7 +19,8 @@ from ..errors import WebvizError
 from ..laws import LAWS
 from ..limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits
 from ..metrics import Metrics, metrics, quality
-from ..planning import pitch_grid_ik, plan
+from ..planning import plan
+from ..robot_arm5 import pitch_grid_ik
 from ..trajectory import Trajectory
 
 QUANTITIES = ("pos", "vel", "acc", "jerk")
