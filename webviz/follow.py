@@ -203,6 +203,15 @@ class Follower:
             rows.append(np.broadcast_to(self.N0.T, (len(q),) + self.N0.T.shape))
         return np.concatenate(parts, axis=1), np.concatenate(rows, axis=1)
 
+    def conditioning(self, t: float, q: np.ndarray) -> float:
+        """The smallest singular value of dG/dq at (t, q) over the largest."""
+        pp = self.target.pp
+        piece = np.clip(np.searchsorted(pp.x, [t], side="right") - 1, 0, len(pp.x) - 2)
+        P, Rt = self.target.jets(np.array([t]), piece, 0)
+        _, A = self.equations(np.asarray(q, dtype=float)[None], P[0], Rt[0])
+        s = np.linalg.svd(A[0], compute_uv=False)
+        return float(s[-1] / s[0]) if s[0] > 0 else 0.0
+
     def solve(self, t: np.ndarray, piece: np.ndarray, hint: np.ndarray):
         """Newton from ``hint`` (n, dof) at times t: (q (n, dof), ok (n,))."""
         P, Rt = self.target.jets(t, piece, 0)

@@ -38,6 +38,7 @@ from .numeric_ik import ik_numeric
 from .verdict import Check, Cover, CoverError, Violation, law_violations
 
 MAX_HINT_MISS = 0.1  # rad / m: a node further than this from the backbone's guess is refused
+SINGULAR = 1e-6  # the smallest singular value of the path equations' Jacobian, relative
 
 
 def home(arm) -> np.ndarray:
@@ -189,10 +190,14 @@ def task_joints(arm, setup: TaskSetup, pp, times, robot: dict) -> TaskJoints:
     bt, bQ, stop = follower.backbone()
     if stop is not None:
         p = target.pp(np.array([stop]))[0]
+        if follower.conditioning(stop, bQ[-1]) < SINGULAR:
+            raise SingularityError(
+                f"the motion passes through a singularity at t = {stop:.4g} s, tool at "
+                f"{_point(p)}: the arm loses a direction of motion there (the joints would "
+                "need unbounded speed, or the path leaves the arm's reach)")
         raise UnreachableError(
             f"the tool path is unreachable at t = {stop:.4g} s, tool at {_point(p)}: the arm "
-            "cannot follow it past there (out of reach with this orientation, stretched out "
-            "or at a singularity)")
+            "cannot follow it past there (out of reach with this orientation)")
     rates = [(nu, q) for nu, q in enumerate(QUANTITIES, start=1) if robot.get(q) is not None]
     order = max(nu for nu, _ in rates) + 4
     frames = moving_frames(arm)
