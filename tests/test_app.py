@@ -50,87 +50,87 @@ def settle(session):
 
 
 def test_starts_with_a_plan(session):
-    o = session.outcome
-    assert o is not None and o.traj.method == "quintic" and len(session.waypoints) == 3
+    o = session.state.outcome
+    assert o is not None and o.traj.method == "quintic" and len(session.state.waypoints) == 3
     assert "duration" in session.status.content and "planned in" in session.status.content
-    assert set(session.plots) == {"pos", "vel", "acc", "jerk"}
-    data = session.plots["vel"].data
+    assert set(session.plots.plots) == {"pos", "vel", "acc", "jerk"}
+    data = session.plots.plots["vel"].data
     assert len(data) == 1 + 5 + 2 and np.array_equal(data[0], o.traj.t)
 
 
 def test_every_method_plans_from_the_dropdown(session):
-    assert tuple(session.w_method.options) == webviz.METHODS
+    assert tuple(session.trajectory.method.options) == webviz.METHODS
     seen = {}
     for method in webviz.METHODS:
-        session.w_method.value = method
+        session.trajectory.method.value = method
         settle(session)
-        assert session.outcome.traj.method == method, session.rec.notes
-        seen[method] = session.plots["pos"].data[1].copy()
+        assert session.state.outcome.traj.method == method, session.rec.notes
+        seen[method] = session.plots.plots["pos"].data[1].copy()
     assert not session.rec.notes
     assert len({v.tobytes() for v in seen.values()}) > 4  # the plots changed with the method
 
 
 def test_task_space_relabels_limits_and_keeps_each_spaces_values(session):
-    session.w_vel.value = 90.0  # deg/s in joint space
-    session.w_space.value = "task"
+    session.trajectory.vel.value = 90.0  # deg/s in joint space
+    session.trajectory.space.value = "task"
     settle(session)
-    assert session.w_vel.label == "vmax (m/s)" and session.w_vel.value == 0.5
-    assert session.outcome.traj.axis_names == ("x", "y", "z")
-    session.w_space.value = "joint"
+    assert session.trajectory.vel.label == "vmax (m/s)" and session.trajectory.vel.value == 0.5
+    assert session.state.outcome.traj.axis_names == ("x", "y", "z")
+    session.trajectory.space.value = "joint"
     settle(session)
-    assert session.w_vel.value == 90.0 and session.w_vel.label == "vmax (deg/s)"
-    assert session.outcome.traj.limits.vel[0] == pytest.approx(math.radians(90.0))
+    assert session.trajectory.vel.value == 90.0 and session.trajectory.vel.label == "vmax (deg/s)"
+    assert session.state.outcome.traj.limits.vel[0] == pytest.approx(math.radians(90.0))
 
 
 def test_a_click_adds_a_waypoint_on_the_plane(session):
-    session.w_plane.value = 0.3
+    session.waypoints.plane.value = 0.3
     session.on_scene_click((0.2, 0.0, 1.0), (0.0, 0.0, -1.0))
     settle(session)
-    assert len(session.waypoints) == 4
-    np.testing.assert_allclose(session.waypoints[-1], [0.2, 0.0, 0.3])
-    assert "| 4 | 0.200 | 0.000 | 0.300 |" in session.w_list.content
+    assert len(session.state.waypoints) == 4
+    np.testing.assert_allclose(session.state.waypoints[-1], [0.2, 0.0, 0.3])
+    assert "| 4 | 0.200 | 0.000 | 0.300 |" in session.waypoints.list.content
     session.on_scene_click((0.2, 0.0, 1.0), (0.0, 0.0, 1.0))  # pointing away: nothing
-    assert len(session.waypoints) == 4
+    assert len(session.state.waypoints) == 4
 
 
 def test_dragging_coalesces_then_replans_on_release(session):
-    before = session._planned
+    before = session.planner.planned
     for k in range(60):
         session.on_waypoint_drag(1, (0.16, -0.05 + 0.001 * k, 0.25), "update")
     session.on_waypoint_drag(1, (0.16, 0.0, 0.25), "end")
     settle(session)
-    plans = session._planned - before
+    plans = session.planner.planned - before
     assert plans <= 61  # requests are counted, but planning ran far fewer times
-    np.testing.assert_allclose(session.outcome.traj.waypoints.shape, (3, 5))
-    tool = fk(session.arm, session.outcome.traj.q[-1])[:3, 3]
+    np.testing.assert_allclose(session.state.outcome.traj.waypoints.shape, (3, 5))
+    tool = fk(session.arm, session.state.outcome.traj.q[-1])[:3, 3]
     assert np.linalg.norm(tool - [0.16, 0.05, 0.25]) < 1e-9
-    w = fk(session.arm, session.outcome.traj.waypoints[1])[:3, 3]
+    w = fk(session.arm, session.state.outcome.traj.waypoints[1])[:3, 3]
     np.testing.assert_allclose(w, [0.16, 0.0, 0.25], atol=1e-9)  # the latest position won
 
 
 def test_edit_reorder_delete_clear(session):
-    first = session.waypoints[0].copy()
-    session.selected = 0
+    first = session.state.waypoints[0].copy()
+    session.state.selected = 0
     session.edit_waypoints("Down")
-    assert np.array_equal(session.waypoints[1], first) and session.selected == 1
+    assert np.array_equal(session.state.waypoints[1], first) and session.state.selected == 1
     session.edit_waypoints("Up")
-    assert np.array_equal(session.waypoints[0], first)
+    assert np.array_equal(session.state.waypoints[0], first)
     session.edit_waypoints("Delete")
-    assert len(session.waypoints) == 2
+    assert len(session.state.waypoints) == 2
     session.edit_waypoints("Clear all")
     settle(session)
-    assert session.waypoints == []
+    assert session.state.waypoints == []
     assert any("at least 2 waypoints" in b for _, b in session.rec.notes)
-    assert session.outcome is not None  # the previous trajectory stays on screen
+    assert session.state.outcome is not None  # the previous trajectory stays on screen
 
 
 def test_upload_the_seeds_file_flags_the_unreachable_waypoint(session):
-    previous = session.outcome
+    previous = session.state.outcome
     session.upload("waypoints.yml", SEED.encode())
     settle(session)
-    assert len(session.waypoints) == 4
-    assert "✗ unreachable" in session.w_list.content.splitlines()[-1]
-    assert session.outcome is previous  # planning failed: the last good one stays
+    assert len(session.state.waypoints) == 4
+    assert "✗ unreachable" in session.waypoints.list.content.splitlines()[-1]
+    assert session.state.outcome is previous  # planning failed: the last good one stays
     title, body = session.rec.notes[-1]
     assert title == "Cannot plan" and "waypoints[3]" in body and "out of reach" in body
 
@@ -142,83 +142,83 @@ def test_upload_the_seeds_file_flags_the_unreachable_waypoint(session):
     ("w.yml", b"joints: [[0, 0, 0], [1, 1, 1]]", "joints need 5 columns"),
 ])
 def test_bad_uploads_notify_and_change_nothing(session, name, data, message):
-    before = [w.copy() for w in session.waypoints]
+    before = [w.copy() for w in session.state.waypoints]
     session.upload(name, data)
     assert message in session.rec.notes[-1][1]
-    assert all(np.array_equal(a, b) for a, b in zip(before, session.waypoints))
+    assert all(np.array_equal(a, b) for a, b in zip(before, session.state.waypoints))
 
 
 def test_joint_uploads_become_tool_positions(session):
     session.upload("j.yml", b"joints: [[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]")
     settle(session)
     expected = fk(session.arm, np.array([[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]))
-    np.testing.assert_allclose(np.array(session.waypoints), expected[:, :3, 3])
+    np.testing.assert_allclose(np.array(session.state.waypoints), expected[:, :3, 3])
 
 
 def test_export_is_the_cli_format(session, tmp_path):
     session.export()
     data = session.rec.files["trajectory.csv"]
-    assert data == csv_bytes(session.outcome.traj)
+    assert data == csv_bytes(session.state.outcome.traj)
     (tmp_path / "t.csv").write_bytes(data)
     (tmp_path / "t.json").write_bytes(session.rec.files["trajectory.json"])
-    assert webviz.read_csv(tmp_path / "t.csv") == session.outcome.traj
+    assert webviz.read_csv(tmp_path / "t.csv") == session.state.outcome.traj
     session.save_waypoints()
     W, kind = webviz.files.parse_waypoints(session.rec.files["waypoints.yml"], "w.yml")
-    assert kind == "position" and np.allclose(W, np.array(session.waypoints))
+    assert kind == "position" and np.allclose(W, np.array(session.state.waypoints))
 
 
 def test_playback_animates_from_the_stored_trajectory(session):
     import time
 
-    session.w_speed.value = 2.0
+    session.trajectory.speed.value = 2.0
     frames = session.frames
     session.toggle_play()
-    assert session.playing and session.w_play.label == "Pause"
+    assert session.state.playing and session.trajectory.play.label == "Pause"
     time.sleep(0.6)
     session.toggle_play()
-    assert not session.playing
+    assert not session.state.playing
     assert session.frames - frames >= 10  # ~30 per second
-    assert 0 < session.play_t
+    assert 0 < session.state.play_t
     session.seek(0.5)
-    traj = session.outcome.traj
+    traj = session.state.outcome.traj
     i = int(np.searchsorted(traj.t, 0.5))
-    assert f"t = {traj.t[i]:.3f} s" in session.w_readout.content
-    np.testing.assert_allclose(session.now_marker.position, traj.tool[i], atol=1e-6)
+    assert f"t = {traj.t[i]:.3f} s" in session.trajectory.readout.content
+    np.testing.assert_allclose(session.scene.now_marker.position, traj.tool[i], atol=1e-6)
 
 
 def test_infeasible_duration_notifies_and_keeps_the_previous_trajectory(session):
-    session.w_method.value = "trapezoid"
-    session.w_duration.value = 0.05  # not used yet: "as fast as limits allow" is on
+    session.trajectory.method.value = "trapezoid"
+    session.trajectory.duration.value = 0.05  # not used yet: "as fast as limits allow" is on
     settle(session)
-    good = session.outcome
-    session.w_fastest.value = False
+    good = session.state.outcome
+    session.trajectory.fastest.value = False
     settle(session)
-    assert session.outcome is good
+    assert session.state.outcome is good
     assert "too short for trapezoid" in session.rec.notes[-1][1]
 
 
 def test_limits_flag_what_is_over(session):
-    session.w_method.value = "quintic"
-    session.w_fastest.value = False
-    session.w_duration.value = 0.3
+    session.trajectory.method.value = "quintic"
+    session.trajectory.fastest.value = False
+    session.trajectory.duration.value = 0.3
     settle(session)
-    assert "#d62728" in session.w_table.content  # red cells
-    assert "exceeds its limit" in session.w_violations.content
+    assert "#d62728" in session.limits.table.content  # red cells
+    assert "exceeds its limit" in session.limits.violations.content
 
 
 def test_robot_limit_violations_are_listed_and_their_stretch_of_path_is_red(session):
-    from webviz.ui.session import PATH_ORANGE, PATH_RED
+    from webviz.ui.scene import PATH_ORANGE, PATH_RED
 
     # joint space, pass-through: the spline takes the shoulder past its range
-    session.waypoints = [np.array(p) for p in
+    session.state.waypoints = [np.array(p) for p in
                          ([0.189, -0.065, 0.24], [-0.025, -0.135, 0.116], [-0.273, 0.099, 0.075])]
-    session.w_method.value = "spline"
+    session.trajectory.method.value = "spline"
     session.request_replan()
     settle(session)
-    traj = session.outcome.traj
+    traj = session.state.outcome.traj
     broken = [v for v in traj.verdict.violations if v.quantity == "position"]
-    assert broken and all(v.describe() in session.w_violations.content for v in broken[:8])
-    colors = np.asarray(session.path_handle.colors).reshape(-1, 2, 3)
+    assert broken and all(v.describe() in session.limits.violations.content for v in broken[:8])
+    colors = np.asarray(session.scene.path.colors).reshape(-1, 2, 3)
     red = (colors[:, 0] == PATH_RED).all(axis=1)
     mid = 0.5 * (traj.t[1:] + traj.t[:-1])
     inside = np.zeros(len(mid), bool)
@@ -229,78 +229,78 @@ def test_robot_limit_violations_are_listed_and_their_stretch_of_path_is_red(sess
 
 
 def test_task_space_table_has_the_joints_against_their_own_limits(session):
-    session.w_space.value = "task"
-    session.w_fastest.value = False
-    session.w_duration.value = 0.8  # the tool is fine; its joints are not
+    session.trajectory.space.value = "task"
+    session.trajectory.fastest.value = False
+    session.trajectory.duration.value = 0.8  # the tool is fine; its joints are not
     settle(session)
-    traj = session.outcome.traj
-    assert "The robot's joints, against their own limits" in session.w_table.content
+    traj = session.state.outcome.traj
+    assert "The robot's joints, against their own limits" in session.limits.table.content
     assert any(v.quantity == "vel" and v.axis in traj.joint_names
                for v in traj.verdict.violations)
-    assert "#d62728" in session.w_table.content and "velocity" in session.w_violations.content
+    assert "#d62728" in session.limits.table.content and "velocity" in session.limits.violations.content
 
 
 def test_a_plan_through_the_floor_or_the_base_axis_is_refused_and_the_last_stays(session):
     settle(session)
-    good = session.outcome
-    session.waypoints = [np.array([0.2, 0.0, 0.2]), np.array([-0.2, 0.0, 0.2])]
-    session.w_space.value = "task"
+    good = session.state.outcome
+    session.state.waypoints = [np.array([0.2, 0.0, 0.2]), np.array([-0.2, 0.0, 0.2])]
+    session.trajectory.space.value = "task"
     session.request_replan()
     settle(session)
-    assert session.outcome is good
+    assert session.state.outcome is good
     title, body = session.rec.notes[-1]
     assert "crosses the base axis" in body and "base_yaw would need unbounded speed" in body
     # both ends well above the floor; the joint-space motion between them dips below it
-    session.waypoints = [np.array([-0.002, -0.001, 0.13]), np.array([-0.034, 0.059, 0.396])]
-    session.w_space.value = "joint"
+    session.state.waypoints = [np.array([-0.002, -0.001, 0.13]), np.array([-0.034, 0.059, 0.396])]
+    session.trajectory.space.value = "joint"
     settle(session)
-    assert session.outcome is good
+    assert session.state.outcome is good
     assert "refused:" in session.rec.notes[-1][1] and "below the ground" in \
         session.rec.notes[-1][1]
 
 
 def test_joint_sliders_and_pose_readout(session):
-    session.w_joints[1].value = 30.0
-    assert session.q[1] == pytest.approx(math.radians(30.0))
-    assert "Tool: (" in session.w_pose.content
+    session.arm_panel.joints[1].value = 30.0
+    assert session.state.q[1] == pytest.approx(math.radians(30.0))
+    assert "Tool: (" in session.arm_panel.pose.content
 
 
 def test_jogging_moves_the_tool_by_resolved_rate(session):
-    session.q = np.array([0.3, -0.3, 1.2, 0.5, 0.0])  # elbow well bent: far from singular
-    before = fk(session.arm, session.q)[:3, 3]
+    session.state.q = np.array([0.3, -0.3, 1.2, 0.5, 0.0])  # elbow well bent: far from singular
+    before = fk(session.arm, session.state.q)[:3, 3]
     session.jog("z+")
-    after = fk(session.arm, session.q)[:3, 3]
+    after = fk(session.arm, session.state.q)[:3, 3]
     np.testing.assert_allclose(after - before, [0.0, 0.0, 0.01], atol=5e-4)
     session.jog("x-")
-    np.testing.assert_allclose(fk(session.arm, session.q)[:3, 3] - after, [-0.01, 0, 0],
+    np.testing.assert_allclose(fk(session.arm, session.state.q)[:3, 3] - after, [-0.01, 0, 0],
                                atol=5e-4)
-    assert session.arm.within_limits(session.q)
-    assert session.w_joints[0].value == pytest.approx(math.degrees(session.q[0]), abs=0.01)
-    session.q = np.array([0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
+    assert session.arm.within_limits(session.state.q)
+    assert session.arm_panel.joints[0].value == pytest.approx(math.degrees(session.state.q[0]), abs=0.01)
+    session.state.q = np.array([0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
     session.jog("z+")
-    assert "stopped short" in session.w_pose.content
+    assert "stopped short" in session.arm_panel.pose.content
 
 
 def test_ik_gizmo_follows_and_refuses_the_unreachable(session):
-    session.w_ik.value = True
+    session.arm_panel.ik.value = True
     T = tool_pose([0.2, 0.05, 0.25], -math.pi / 6, 0.0)
-    session.ik_gizmo.position = T[:3, 3]
-    session.ik_gizmo.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
+    session.scene.ik_gizmo.position = T[:3, 3]
+    session.scene.ik_gizmo.wxyz = viser.transforms.SO3.from_matrix(T[:3, :3]).wxyz
     session.solve_ik()
-    assert "4 analytic solution(s)" in session.w_ik_note.content
-    assert len(session.w_branch.options) == 5  # nearest + 4
-    assert np.abs(fk(session.arm, session.q) - T).max() < 1e-6
-    session.w_branch.value = session.w_branch.options[3]
-    assert np.abs(fk(session.arm, session.q) - T).max() < 1e-6
-    q_before = session.q.copy()
-    session.ik_gizmo.position = (0.6, 0.0, 0.3)
+    assert "4 analytic solution(s)" in session.arm_panel.ik_note.content
+    assert len(session.arm_panel.branch.options) == 5  # nearest + 4
+    assert np.abs(fk(session.arm, session.state.q) - T).max() < 1e-6
+    session.arm_panel.branch.value = session.arm_panel.branch.options[3]
+    assert np.abs(fk(session.arm, session.state.q) - T).max() < 1e-6
+    q_before = session.state.q.copy()
+    session.scene.ik_gizmo.position = (0.6, 0.0, 0.3)
     session.solve_ik()
-    assert "unreachable" in session.w_ik_note.content and "reach" in session.w_ik_note.content
-    assert np.array_equal(session.q, q_before) and session.ik_ball.color == (220, 40, 40)
-    session.w_numeric.value = True
-    session.ik_gizmo.position = T[:3, 3]
+    assert "unreachable" in session.arm_panel.ik_note.content and "reach" in session.arm_panel.ik_note.content
+    assert np.array_equal(session.state.q, q_before) and session.scene.ik_ball.color == (220, 40, 40)
+    session.arm_panel.numeric.value = True
+    session.scene.ik_gizmo.position = T[:3, 3]
     session.solve_ik()
-    assert "1 numerical solution(s)" in session.w_ik_note.content
+    assert "1 numerical solution(s)" in session.arm_panel.ik_note.content
 
 
 def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
@@ -313,30 +313,30 @@ def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
         if op == "add":
             session.on_scene_click((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0),
                                    (0.0, 0.0, -1.0))
-        elif op == "move" and session.waypoints:
-            i = int(rng.integers(len(session.waypoints)))
+        elif op == "move" and session.state.waypoints:
+            i = int(rng.integers(len(session.state.waypoints)))
             session.on_waypoint_drag(i, rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.45]),
                                      rng.choice(["update", "end"]))
-        elif op == "delete" and len(session.waypoints) > 2:
-            session.selected = int(rng.integers(len(session.waypoints)))
+        elif op == "delete" and len(session.state.waypoints) > 2:
+            session.state.selected = int(rng.integers(len(session.state.waypoints)))
             session.edit_waypoints(rng.choice(["Delete", "Up", "Down"]))
         elif op == "method":
-            session.w_method.value = rng.choice(webviz.METHODS)
+            session.trajectory.method.value = rng.choice(webviz.METHODS)
         elif op == "space":
-            session.w_space.value = rng.choice(["joint", "task"])
+            session.trajectory.space.value = rng.choice(["joint", "task"])
         elif op == "limits":
-            session.w_acc.value = float(rng.uniform(0.1, 2000.0))
+            session.trajectory.acc.value = float(rng.uniform(0.1, 2000.0))
         elif op == "play":
             session.toggle_play()
         elif op == "scrub":
             session.seek(float(rng.uniform(0, 3)))
         elif op == "via":
-            session.w_via.value = rng.choice(["stop", "pass"])
+            session.trajectory.via.value = rng.choice(["stop", "pass"])
         elif op == "samples":
-            session.w_samples.value = int(rng.integers(10, 800))
+            session.trajectory.samples.value = int(rng.integers(10, 800))
         elif op == "fastest":
-            session.w_fastest.value = bool(rng.random() < 0.7)
-        if len(session.waypoints) > 8:
+            session.trajectory.fastest.value = bool(rng.random() < 0.7)
+        if len(session.state.waypoints) > 8:
             session.edit_waypoints("Delete")
 
     for _ in range(100):  # warm up caches before measuring
@@ -347,7 +347,7 @@ def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
     for _ in range(900):
         step()
     settle(session)
-    session.playing = False
+    session.state.playing = False
     gc.collect()
     end = rss()
     assert not [e for e in session.errors if e.startswith("Unexpected")], session.errors[:3]
@@ -408,22 +408,22 @@ def test_start_defaults_to_loopback():
 
 def test_compare_view_rows_paths_and_errors(session):
     for method in ("quintic", "trapezoid", "optimal"):
-        session.w_compare[method].value = True
+        session.compare.boxes[method].value = True
     settle(session)
-    rows = session.compared
+    rows = session.state.compared
     assert [r.method for r in rows] == ["quintic", "trapezoid", "optimal"]
     assert all(r.outcome is not None for r in rows)
     assert rows[2].outcome.traj.duration <= rows[0].outcome.traj.duration
-    html = session.w_compare_table.content
+    html = session.compare.table.content
     assert html.count("<tr>") == 4 and "LDLJ" in html and "∞" in html  # trapezoid's jerk
-    assert set(session._compare_paths) == {"quintic", "trapezoid", "optimal"}
-    session.w_fastest.value = False
-    session.w_duration.value = 0.2  # too short for trapezoid: a row says so, others plan
+    assert set(session.scene.compare_paths) == {"quintic", "trapezoid", "optimal"}
+    session.trajectory.fastest.value = False
+    session.trajectory.duration.value = 0.2  # too short for trapezoid: a row says so, others plan
     settle(session)
-    assert "too short for trapezoid" in session.w_compare_table.content
-    assert set(session._compare_paths) == {"quintic", "optimal"} or \
-        "too short for optimal" in session.w_compare_table.content
+    assert "too short for trapezoid" in session.compare.table.content
+    assert set(session.scene.compare_paths) == {"quintic", "optimal"} or \
+        "too short for optimal" in session.compare.table.content
     for method in ("quintic", "trapezoid", "optimal"):
-        session.w_compare[method].value = False
+        session.compare.boxes[method].value = False
     settle(session)
-    assert session._compare_paths == {}
+    assert session.scene.compare_paths == {}

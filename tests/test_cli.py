@@ -4,6 +4,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,3 +80,48 @@ def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, extra, messa
     assert len(out.stderr.strip().splitlines()) == 1, out.stderr
     assert re.search(message, out.stderr), out.stderr
     assert set(tmp_path.iterdir()) == before  # no file written, not even a temporary one
+
+
+def test_plan_and_check_on_a_robot_by_name_with_joint_named_waypoints(tmp_path):
+    import webviz as wv
+
+    ur5 = wv.load_arm("ur5")
+    from webviz.robot_chain import home
+
+    q0 = np.array(home(ur5))
+    names = list(ur5.joint_names)
+    rows = [q0, q0 + 0.2]
+    (tmp_path / "w.csv").write_text(",".join(names[::-1]) + "\n" + "\n".join(
+        ",".join(repr(float(v)) for v in r[::-1]) for r in rows) + "\n")
+    out = webviz("plan", "--robot", "ur5", "--method", "scurve", "--waypoints", "w.csv",
+                 "--out", "traj.csv", cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    header = (tmp_path / "traj.csv").read_text().splitlines()[0].split(",")
+    assert header[:7] == ["t", *names]
+    traj = wv.read_csv(tmp_path / "traj.csv")
+    np.testing.assert_allclose(traj.q[0], q0, atol=1e-12)  # the columns found their joints
+    out = webviz("check", "traj.csv", "--robot", "ur5", cwd=tmp_path)
+    assert out.returncode == 0, out.stdout + out.stderr
+    out = webviz("plan", "--urdf", str(ur5.urdf_path), "--tip", "wrist_3_link", "--method",
+                 "quintic", "--waypoints", "w.csv", "--space", "task", "--out", "t2.csv",
+                 cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    out = webviz("plan", "--robot", "ur5", "--method", "quintic", "--waypoints", "w.csv",
+                 "--package-dir", "nonsense", "--out", "t3.csv", cwd=tmp_path)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1
+    assert "--package-dir 'nonsense' must be NAME=PATH" in out.stderr
+    assert not (tmp_path / "t3.csv").exists()
+
+
+def test_robots_lists_what_is_installed(tmp_path):
+    out = webviz("robots", cwd=tmp_path)
+    assert out.returncode == 0
+    lines = out.stdout.splitlines()
+    assert lines[0].startswith("(default)") and any(line.startswith("ur5 ") for line in lines)
+    assert any(line.startswith("panda ") and "7 DOF" in line for line in lines)
+
+
+def test_a_bad_robot_is_one_line_before_any_server_starts(tmp_path):
+    out = webviz("--robot", "ur99", "--port", "0", cwd=tmp_path)
+    assert out.returncode == 2 and out.stderr.count("\n") == 1
+    assert "unknown robot 'ur99'" in out.stderr

@@ -1,4 +1,7 @@
-"""The command line: ``python -m webviz [serve | plan | check | bench]`` (no command: serve)."""
+"""The command line: ``python -m webviz [serve | plan | check | bench | robots]`` (no command:
+serve). Every command that needs a robot takes ``--robot NAME`` (an installed robot, see
+``robots``) or ``--urdf PATH`` (any serial-chain URDF), with ``--tip LINK`` and
+``--package-dir NAME=PATH``; the default is webviz's built-in 5-DOF arm."""
 
 from __future__ import annotations
 
@@ -43,9 +46,13 @@ def _parser() -> argparse.ArgumentParser:
                    "(default: the method's own)")
     _law_options(p)
     p.add_argument("--pitch", type=float, metavar="RAD",
-                   help="tool approach pitch for position waypoints (default: chosen)")
+                   help="the seed arm family's tool approach pitch for position waypoints "
+                   "(default: chosen)")
+    p.add_argument("--q-start", type=_floats, metavar="Q", dest="q_start",
+                   help="the configuration to start near (comma-separated, one per joint); "
+                   "for position waypoints on most arms, the tool holds its orientation")
     p.add_argument("--joint-vmax", type=_floats, metavar="V", help="the robot's joint speed "
-                   "limit, rad/s (default: the URDF's)")
+                   "limit, rad/s (m/s for prismatic joints; default: the URDF's)")
     p.add_argument("--joint-amax", type=_floats, metavar="A",
                    help="the robot's joint acceleration limit, rad/s^2 (default: none)")
     p.add_argument("--joint-jmax", type=_floats, metavar="J",
@@ -53,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--allow-violations", action="store_true",
                    help="write the trajectory even if it breaks a limit (each one is printed "
                    "to stderr); by default such a plan is refused and nothing is written")
-    p.add_argument("--urdf", metavar="PATH", help="another arm of the same family")
+    _robot_options(p)
     p.add_argument("--out", required=True, metavar="traj.csv",
                    help="CSV to write; the sidecar gets the same name with .json")
     c = sub.add_parser("check", help="audit a trajectory CSV against the robot's limits",
@@ -63,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
                        "when given), the ground. Exit status: 0 clean, 1 violations found, "
                        "2 bad input.")
     c.add_argument("file", metavar="FILE", help="the trajectory CSV")
-    c.add_argument("--urdf", metavar="PATH", help="the robot (default: webviz's arm)")
+    _robot_options(c)
     c.add_argument("--vmax", type=_floats, metavar="V",
                    help="joint speed limit, rad/s, one or per joint (default: the URDF's)")
     c.add_argument("--amax", type=_floats, metavar="A", help="joint acceleration limit, "
@@ -78,6 +85,12 @@ def _parser() -> argparse.ArgumentParser:
                        "quality, oracles, app")
     bench.add_argument("--svg", metavar="PATH", help="also write a chart of the methods and "
                        "quality sections")
+    bench.add_argument("--robot", action="append", metavar="NAME", dest="robots",
+                       help="the robots section's robots (repeatable; default: every "
+                       "installed one of ur5, panda, so100, and webviz's arm)")
+    sub.add_parser("robots", help="list the robots installed to load by name",
+                   description="The robots --robot NAME and webviz.load_arm(NAME) can load "
+                   "(pip install '.[robots]' installs example-robot-data's).")
     return parser
 
 
@@ -86,7 +99,32 @@ def _serve_options(p) -> None:
                    help="address to listen on (default 127.0.0.1; 0.0.0.0 exposes it)")
     p.add_argument("--port", type=int, default=8080,
                    help="port (default 8080; if taken, the next free one)")
-    p.add_argument("--urdf", metavar="PATH", help="another arm of the same family")
+    _robot_options(p)
+
+
+def _robot_options(p) -> None:
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--robot", metavar="NAME", help="an installed robot by name (see "
+                       "'python -m webviz robots')")
+    group.add_argument("--urdf", metavar="PATH", help="any serial-chain URDF file")
+    p.add_argument("--tip", metavar="LINK", help="the tool link (default: the end of the "
+                   "chain, e.g. tool0)")
+    p.add_argument("--package-dir", action="append", metavar="NAME=PATH", dest="package_dirs",
+                   help="where package://NAME/ mesh paths point (repeatable)")
+
+
+def _arm(args):
+    """The robot the arguments name (webviz's arm by default)."""
+    from .arm import load_arm
+    from .errors import InvalidInputError
+
+    packages = {}
+    for item in args.package_dirs or []:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not path:
+            raise InvalidInputError(f"--package-dir {item!r} must be NAME=PATH")
+        packages[name] = path
+    return load_arm(args.robot or args.urdf, tip=args.tip, package_dirs=packages)
 
 
 def _methods() -> tuple[str, ...]:
@@ -121,21 +159,20 @@ def _floats(text: str):
 
 
 def _plan(args) -> int:
-    from .arm import load_arm
     from .files import read_waypoints, write_csv
     from .laws import LAWS
     from .limits import Limits
     from .metrics import metrics
     from .planning import plan
 
-    waypoints, kind = read_waypoints(args.waypoints)
-    arm = load_arm(args.urdf) if args.urdf else None
+    arm = _arm(args)
+    waypoints, kind = read_waypoints(args.waypoints, arm)
     options = {o.name: getattr(args, o.name) for law in LAWS.values() for o in law.options
                if getattr(args, o.name) is not None}
     traj = plan(args.method, waypoints, kind=kind, space=args.space, duration=args.duration,
                 samples=args.samples, limits=Limits(args.vmax, args.amax, args.jmax),
                 joint_limits=Limits(args.joint_vmax, args.joint_amax, args.joint_jmax),
-                via=args.via, pitch=args.pitch, arm=arm,
+                via=args.via, pitch=args.pitch, arm=arm, q_start=args.q_start,
                 on_violation="report" if args.allow_violations else "raise", **options)
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)
@@ -146,11 +183,10 @@ def _plan(args) -> int:
 
 
 def _check(args) -> int:
-    from .arm import load_arm
     from .check import check
     from .limits import Limits
 
-    arm = load_arm(args.urdf) if args.urdf else None
+    arm = _arm(args)
     report = check(args.file, arm=arm, limits=Limits(args.vmax, args.amax, args.jmax))
     for v in report.violations:
         print(v.describe())
@@ -168,13 +204,28 @@ def _bench(args) -> int:
     sections = args.only
     if args.svg and sections and not {"methods", "quality"} <= set(sections):
         raise WebvizError("--svg needs the methods and quality sections")
-    result = bench.run(sections, quick=args.quick)
+    result = bench.run(sections, quick=args.quick, robots=args.robots)
     if args.svg:
         from pathlib import Path
 
         Path(args.svg).write_text(bench.chart_svg(result))
     print(json.dumps(result, indent=2, default=float) if args.json
           else bench.format_table(result))
+    return 0
+
+
+def _robots() -> int:
+    from . import robots
+    from .arm import load_arm
+
+    default = load_arm()
+    print(f"{'(default)':10s} {default.dof} DOF  webviz's built-in arm ({default.urdf_path})")
+    names = robots.names()
+    for name in names:
+        print(f"{name:10s} {robots.describe(name)}")
+    if not names:
+        print("no robot packages installed: pip install '.[robots]' adds UR3/5/10, Panda, "
+              "SO-100/101, Kinova, xArm7, Z1")
     return 0
 
 
@@ -188,12 +239,12 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "check":
             return _check(args)
-        from .arm import load_arm
-
-        load_arm(args.urdf)  # a bad --urdf is one line, before any server starts
+        if args.command == "robots":
+            return _robots()
+        arm = _arm(args)  # a bad robot is one line, before any server starts
         from .ui.app import serve
 
-        return serve(args.host, args.port, args.urdf)
+        return serve(args.host, args.port, arm)
     except WebvizError as exc:
         print(f"webviz: error: {exc}", file=sys.stderr)
         return 2

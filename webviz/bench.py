@@ -285,22 +285,22 @@ def _bench_app(quick: bool) -> dict:
         session = Session(server, load_arm(), notify=lambda *a: notes.append(a[1]),
                           download=lambda *a: None)
         session.wait_idle()
-        session.waypoints = [np.array(p) for p in ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25),
+        session.state.waypoints = [np.array(p) for p in ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25),
                                                     (0.16, 0.05, 0.25), (0.05, -0.2, 0.35))]
-        session.w_samples.value = 1000
+        session.trajectory.samples.value = 1000
         session.wait_idle()
         cases = {}
         for method in METHODS:
-            with session._silently():
-                session.w_method.value = method
-                session.w_via.value = "pass" if method in ("spline", "optimal") else "stop"
+            with session.silently():
+                session.trajectory.method.value = method
+                session.trajectory.via.value = "pass" if method in ("spline", "optimal") else "stop"
             cases.update(time_interleaved(
                 {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
                 3 if quick else 15, warmup=1))
         frames = session.frames
-        session.playing = True
+        session.state.playing = True
         time.sleep(1.0 if quick else 3.0)
-        session.playing = False
+        session.state.playing = False
         fps = (session.frames - frames) / (1.0 if quick else 3.0)
         session.close()
     finally:

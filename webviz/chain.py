@@ -113,7 +113,8 @@ def first_lifting_joint(arm) -> int:
     for i in range(arm.dof):
         T = T @ c.F[i]
         z = T[:3, 2]
-        level = abs(z[2]) <= 1e-12 if c.prismatic[i] else abs(abs(z[2]) - 1.0) <= 1e-12
+        # (within 5e-5 rad: URDFs write pi/2 as 1.5708; the heights then change by < 0.1 mm)
+        level = abs(z[2]) <= 5e-5 if c.prismatic[i] else 1.0 - abs(z[2]) <= 1.25e-9
         if not level:
             return i
     return arm.dof

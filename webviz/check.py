@@ -70,20 +70,23 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
     """Audit a trajectory (see the module docstring).
 
     ``source``: a CSV path; a ``webviz.Trajectory``; or a mapping with ``t`` (N,) and one (N,)
-    array per joint name (optional ``<joint>_vel`` ...). ``arm``: the robot (default: webviz's
-    arm). ``limits``: the robot's joint limits to hold the motion to; what it leaves out is the
-    URDF's speed, and the acceleration / jerk recorded in a webviz sidecar, if any.
+    array per joint name (optional ``<joint>_vel`` ...). ``arm``: the robot (default: the one
+    a webviz sidecar or the Trajectory names, else webviz's arm). ``limits``: the robot's
+    joint limits to hold the motion to; what it leaves out is the URDF's speed, and the
+    acceleration / jerk recorded in a webviz sidecar, if any.
     """
     from .planning import default_arm
     from .trajectory import Trajectory
 
-    arm = default_arm() if arm is None else arm
-    if not isinstance(arm, Arm):
+    if arm is not None and not isinstance(arm, Arm):
         raise InvalidInputError(f"arm must be a webviz.Arm, got {type(arm).__name__}")
     recorded = {}
     if isinstance(source, (str, Path)):
         columns, recorded = read_columns(Path(source))
+        if arm is None and recorded.get("robot"):
+            arm = _recorded_arm(recorded["robot"], Path(source))
     elif isinstance(source, Trajectory):
+        arm = source.arm if arm is None else arm
         columns = {"t": np.asarray(source.t)}
         for i, name in enumerate(source.joint_names):
             columns[name] = np.asarray(source.q[:, i])
@@ -96,6 +99,7 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
     else:
         raise InvalidInputError(f"check() takes a CSV path, a Trajectory or a mapping of "
                                 f"columns, got {type(source).__name__}")
+    arm = default_arm() if arm is None else arm
     limits = as_limits("limits", limits)
     fields = {q: getattr(limits, q) for q in QUANTITIES}
     for q in ("acc", "jerk"):  # what the caller leaves out, the sidecar may have recorded
@@ -152,9 +156,24 @@ def read_columns(path: Path) -> tuple[dict, dict]:
             meta = json.loads(side.read_text())
             recorded = {q: v for q, v in (meta.get("joint_limits") or {}).items()
                         if q in ("acc", "jerk")}
+            if isinstance(meta.get("robot"), dict):
+                recorded["robot"] = meta["robot"]
         except (OSError, ValueError, AttributeError):
             recorded = {}
     return columns, recorded
+
+
+def _recorded_arm(robot: dict, path: Path) -> Arm:
+    """The robot a webviz sidecar names: by its name when installed, else its URDF."""
+    from .arm import load_arm
+
+    source = robot.get("load_as") or robot.get("urdf")
+    try:
+        return load_arm(source, tip=robot.get("tool_link"))
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{path}'s sidecar names the robot {robot.get('name')!r} "
+                                f"({source}), which cannot be loaded here ({exc}); give the "
+                                "robot (--robot NAME or --urdf PATH)") from None
 
 
 def _audit(columns: dict, arm: Arm, robot: dict) -> Report:

@@ -95,6 +95,7 @@ def sidecar(traj: Trajectory) -> dict:
         "samples": traj.samples,
         "axis_names": list(traj.axis_names),
         "joint_names": list(traj.joint_names),
+        "robot": _robot(traj.arm),
         "units": "SI: s, m or rad and their derivatives",
         "limits": traj.limits.as_dict(),
         "joint_limits": robot,
@@ -112,6 +113,20 @@ def sidecar(traj: Trajectory) -> dict:
                            for v in verdict.violations],
         }
     return out
+
+
+def _robot(arm) -> dict | None:
+    """Which robot: its name, URDF, base and tool links, and the name to load it by (when it
+    is an installed one)."""
+    if arm is None:
+        return None
+    from . import robots
+
+    by_name = next((n for n in robots.names() if robots.resolve(n)[0].resolve() ==
+                    arm.urdf_path), None)
+    return {"name": arm.name, "load_as": by_name, "urdf": str(arm.urdf_path),
+            "base_link": arm.base_link, "tool_link": arm.tool_link,
+            "joint_kinds": list(arm.kinds)}
 
 
 def _json_number(x: float):
@@ -228,14 +243,21 @@ def _read_text(path: Path, limit: int | None = MAX_WAYPOINT_BYTES) -> str:
         raise InvalidInputError(f"cannot read {path}: {exc}") from exc
 
 
-def read_waypoints(path: str | Path) -> tuple[np.ndarray, str]:
-    """(waypoints (K, D), kind) from a YAML, JSON or CSV waypoint file ('position' or 'joint')."""
+def read_waypoints(path: str | Path, arm=None) -> tuple[np.ndarray, str]:
+    """(waypoints (K, D), kind) from a YAML, JSON or CSV waypoint file ('position' or 'joint').
+
+    Joint waypoints may name their columns: a CSV header of joint names, or ``joint_names:``
+    beside ``joints:`` in YAML/JSON. With ``arm`` given, named columns must be its joints (in
+    any order: they come back in the arm's chain order), and a name it does not have is an
+    error naming it.
+    """
     path = Path(path)
-    return parse_waypoints(_read_text(path), path.name)
+    return parse_waypoints(_read_text(path), path.name, arm)
 
 
-def parse_waypoints(text: str | bytes, name: str) -> tuple[np.ndarray, str]:
-    """Parse waypoint file contents; ``name`` (its file name) picks the format by extension."""
+def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray, str]:
+    """Parse waypoint file contents; ``name`` (its file name) picks the format by extension
+    (see ``read_waypoints``)."""
     if isinstance(text, bytes):
         if len(text) > MAX_WAYPOINT_BYTES:
             raise InvalidInputError(f"{name} is {len(text):,} bytes; waypoint files are at "
@@ -246,9 +268,9 @@ def parse_waypoints(text: str | bytes, name: str) -> tuple[np.ndarray, str]:
             raise InvalidInputError(f"{name} is not a UTF-8 text file") from None
     suffix = Path(name).suffix.lower()
     if suffix == ".csv":
-        rows, kind = _parse_csv(text, name)
+        rows, kind, columns = _parse_csv(text, name)
     elif suffix in (".yml", ".yaml", ".json"):
-        rows, kind = _parse_mapping(text, name, suffix)
+        rows, kind, columns = _parse_mapping(text, name, suffix)
     else:
         raise InvalidInputError(f"{name}: unknown waypoint format {suffix or '(none)'!r}; "
                                 "use .yml/.yaml, .json or .csv")
@@ -274,7 +296,25 @@ def parse_waypoints(text: str | bytes, name: str) -> tuple[np.ndarray, str]:
     if bad.any():
         k, j = np.argwhere(bad)[0]
         raise InvalidInputError(f"{name}: waypoint {k} value {j} is {W[k, j]}, not a number")
+    if kind == "joint" and columns is not None and arm is not None:
+        W = W[:, _joint_order(columns, arm, name)]
     return W, kind
+
+
+def _joint_order(columns: list[str], arm, name: str) -> list[int]:
+    """Where each of the arm's joints is among the named columns."""
+    known = set(arm.joint_names)
+    for c in columns:
+        if c not in known:
+            raise InvalidInputError(f"{name}: column {c!r} is not a joint of {arm.name} (its "
+                                    f"joints: {', '.join(arm.joint_names)})")
+    if len(set(columns)) != len(columns):
+        twice = next(c for c in columns if columns.count(c) > 1)
+        raise InvalidInputError(f"{name}: joint {twice!r} has two columns")
+    missing = [j for j in arm.joint_names if j not in columns]
+    if missing:
+        raise InvalidInputError(f"{name}: no column for joint {missing[0]!r} of {arm.name}")
+    return [columns.index(j) for j in arm.joint_names]
 
 
 def _parse_mapping(text: str, name: str, suffix: str):
@@ -300,7 +340,16 @@ def _parse_mapping(text: str, name: str, suffix: str):
     rows = doc[keys[0]]
     if not isinstance(rows, list):
         raise InvalidInputError(f"{name}: '{keys[0]}' must be a list of waypoints")
-    return rows, "position" if keys[0] == "points" else "joint"
+    columns = doc.get("joint_names")
+    if columns is not None:
+        if keys[0] != "joints" or not isinstance(columns, list) or \
+                not all(isinstance(c, str) for c in columns):
+            raise InvalidInputError(f"{name}: 'joint_names' must be a list of names, beside "
+                                    "'joints'")
+        if rows and isinstance(rows[0], list) and len(rows[0]) != len(columns):
+            raise InvalidInputError(f"{name}: {len(columns)} joint_names, but waypoint 0 has "
+                                    f"{len(rows[0])} values")
+    return rows, "position" if keys[0] == "points" else "joint", columns
 
 
 def _parse_csv(text: str, name: str):
@@ -312,6 +361,7 @@ def _parse_csv(text: str, name: str):
     if all(_is_number(h) for h in header):
         raise InvalidInputError(f"{name}: the first row must be a header (x,y,z or joint names)")
     kind = "position" if [h.lower() for h in header] == ["x", "y", "z"] else "joint"
+    columns = header if kind == "joint" else None
     rows = []
     for i, r in enumerate(reader[1:], start=2):
         if len(r) != len(header):
@@ -322,15 +372,18 @@ def _parse_csv(text: str, name: str):
         except ValueError:
             raise InvalidInputError(f"{name}: line {i} holds a value that is not a number") \
                 from None
-    return rows, kind
+    return rows, kind, columns
 
 
-def waypoints_text(W, kind: str) -> str:
-    """A YAML waypoint file (readable by ``read_waypoints``) for waypoints of this kind."""
+def waypoints_text(W, kind: str, joint_names=None) -> str:
+    """A YAML waypoint file (readable by ``read_waypoints``) for waypoints of this kind (joint
+    waypoints with their ``joint_names`` when given)."""
     key = "points" if kind == "position" else "joints"
-    unit = "tool positions, m" if kind == "position" else "joint angles, rad"
+    unit = "tool positions, m" if kind == "position" else "joint values, rad or m"
     rows = ",\n  ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in W)
-    return f"# webviz waypoints ({unit})\n{key}: [\n  {rows}]\n"
+    names = "" if kind == "position" or joint_names is None else \
+        "joint_names: [" + ", ".join(json.dumps(n) for n in joint_names) + "]\n"
+    return f"# webviz waypoints ({unit})\n{names}{key}: [\n  {rows}]\n"
 
 
 def _is_number(text: str) -> bool:

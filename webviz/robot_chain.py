@@ -2,8 +2,8 @@
 seed family's closed forms, ``webviz.robot_arm5``).
 
 - Joint waypoints from tool positions: numerical IK, each waypoint continuing from the one
-  before (the first from ``q_start``, default the home configuration: every joint at 0, or
-  the limit nearest 0), the tool held at ``q_start``'s orientation (for arms of fewer than 6
+  before (the first from ``q_start``, default the ready pose ``home(arm)``), the tool held
+  at ``q_start``'s orientation (for arms of fewer than 6
   joints, the nearest orientation they can hold there; for redundant arms, the
   configuration nearest the previous waypoint).
 - The ground along a joint-space motion: every link frame whose height can change
@@ -20,11 +20,13 @@ seed family's closed forms, ``webviz.robot_arm5``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from . import jets
 from .chain import first_lifting_joint, fk, fk_jets, frame_heights, moving_frames
+from .chain import jacobian as jacobian_of
 from .errors import InvalidInputError, SingularityError, UnreachableError
 from .excess import (
     QUANTITIES,
@@ -41,9 +43,40 @@ MAX_HINT_MISS = 0.1  # rad / m: a node further than this from the backbone's gue
 SINGULAR = 1e-6  # the smallest singular value of the path equations' Jacobian, relative
 
 
+READY_CONDITION = 0.05  # the ready pose's Jacobian: smallest singular value / largest
+READY_CLEARANCE = 0.05  # m: its moving frames at least this high
+
+
+@lru_cache(maxsize=32)
 def home(arm) -> np.ndarray:
-    """Every joint at 0, or at the limit nearest 0."""
-    return np.clip(np.zeros(arm.dof), arm.limits[:, 0], arm.limits[:, 1])
+    """The ready pose: where planning starts from when no ``q_start`` is given, and the app
+    shows a robot first. Every joint at 0 when that lies within the limits, keeps every moving
+    frame READY_CLEARANCE above the ground and is well conditioned (the Jacobian's smallest
+    singular value at least READY_CONDITION of its largest; for fewer than 6 joints, of its
+    position rows); else the best conditioned such configuration among 256 spread over the
+    middle half of the joint ranges (a fixed Halton sequence: the same every time), a first
+    joint that turns the whole arm about the vertical at 0."""
+    from scipy.stats import qmc
+
+    lo = np.where(np.isfinite(arm.limits[:, 0]), arm.limits[:, 0], -np.pi)
+    hi = np.where(np.isfinite(arm.limits[:, 1]), arm.limits[:, 1], np.pi)
+    zero = np.clip(np.zeros(arm.dof), lo, hi)
+    mid, half = (lo + hi) / 2, (hi - lo) / 4
+    cand = np.vstack([zero, mid + (2 * qmc.Halton(arm.dof, scramble=False).random(257)[1:]
+                                   - 1) * half])
+    if first_lifting_joint(arm) > 0 and not arm.chain.prismatic[0]:  # facing +x: turning
+        cand[:, 0] = zero[0]  # the whole arm about the vertical changes no height, no shape
+    rows = slice(0, 6) if arm.dof >= 6 else slice(0, 3)
+    s = np.linalg.svd(jacobian_of(arm, cand)[:, rows], compute_uv=False)
+    condition = s[:, -1] / np.maximum(s[:, 0], 1e-300)
+    clear = frame_heights(arm, cand).min(axis=1) >= READY_CLEARANCE
+    good = clear & (condition >= READY_CONDITION)
+    if good[0]:
+        return zero
+    pick = int(np.argmax(np.where(clear, condition, -1.0 + condition)))
+    out = cand[pick]
+    out.setflags(write=False)
+    return out
 
 
 def _point(p) -> str:

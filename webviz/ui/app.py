@@ -1,8 +1,9 @@
-"""The viser server: one Session per browser tab, nothing shared between them but the arm.
+"""The viser server: one Session per browser tab, nothing shared between them but the robot
+they start with.
 
-Shared state, deliberately: the arm model (immutable) and the server itself. Each tab builds
+Shared state, deliberately: the starting arm (immutable) and the server itself. Each tab builds
 its own panels and scene in ``on_client_connect`` (client.gui / client.scene), so two people
-on one server never see each other's waypoints, method or playback.
+on one server never see each other's waypoints, method, playback or robot.
 """
 
 from __future__ import annotations
@@ -13,9 +14,12 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import viser
 
 from ..arm import Arm, load_arm
+from ..kinematics import fk
+from .model import start_pose
 from .session import Session
 
 
@@ -29,8 +33,9 @@ class App:
         self._lock = threading.Lock()
         server.gui.configure_theme(show_share_button=False, control_width="large",
                                    titlebar_content=None)
-        server.initial_camera.position = (0.48, -0.36, 0.36)
-        server.initial_camera.look_at = (0.1, 0.0, 0.2)
+        size = max(0.5, 2.0 * float(np.linalg.norm(fk(arm, start_pose(arm))[:3, 3])))
+        server.initial_camera.position = (0.95 * size, -0.7 * size, 0.7 * size)
+        server.initial_camera.look_at = (0.2 * size, 0.0, 0.35 * size)
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
 
@@ -62,9 +67,11 @@ class App:
         self.server.stop()
 
 
-def start(host: str = "127.0.0.1", port: int = 8080, urdf: str | Path | None = None) -> App:
-    """Start the server (not blocking) and return the App; the arm is loaded first."""
-    arm = load_arm(urdf)
+def start(host: str = "127.0.0.1", port: int = 8080,
+          robot: Arm | str | Path | None = None) -> App:
+    """Start the server (not blocking) and return the App. ``robot``: an Arm, or what
+    ``load_arm`` takes (a URDF path or a robot name; default webviz's arm), loaded first."""
+    arm = robot if isinstance(robot, Arm) else load_arm(robot)
     logging.getLogger("websockets").setLevel(logging.ERROR)
     server = viser.ViserServer(host=host, port=port, verbose=False)
     return App(server, arm)
@@ -74,9 +81,10 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def serve(host: str = "127.0.0.1", port: int = 8080, urdf: str | Path | None = None) -> int:
+def serve(host: str = "127.0.0.1", port: int = 8080,
+          robot: Arm | str | Path | None = None) -> int:
     """Run the app until Ctrl-C. Prints the URL it really listens on."""
-    app = start(host, port, urdf)
+    app = start(host, port, robot)
     print(f"webviz is running at {app.url}  (Ctrl-C to stop)", flush=True)
     signal.signal(signal.SIGTERM, _interrupt)  # `kill` stops it as cleanly as Ctrl-C
     try:

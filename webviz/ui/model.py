@@ -16,6 +16,7 @@ import numpy as np
 
 from ..arm import Arm
 from ..errors import WebvizError
+from ..kinematics import fk, ik, ik_numeric, resolved_rate, tool_pose, tool_target
 from ..laws import LAWS
 from ..limits import JOINT_DEFAULTS, TASK_DEFAULTS, Limits
 from ..metrics import Metrics, metrics, quality
@@ -25,29 +26,83 @@ from ..trajectory import Trajectory
 
 QUANTITIES = ("pos", "vel", "acc", "jerk")
 TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
-PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363")
+PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22",
+           "#17becf")
+SEED_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
+DEG = math.degrees(1.0)
+MM_PER_DEG = 1000.0 / DEG  # a sliding joint's display number per revolute one (mm vs deg)
+SUFFIX = {"pos": "", "vel": "/s", "acc": "/s²", "jerk": "/s³"}
 
 
-def units(space: str, quantity: str) -> str:
-    base = "deg" if space == "joint" else "m"
-    return {"pos": base, "vel": f"{base}/s", "acc": f"{base}/s²", "jerk": f"{base}/s³"}[quantity]
+def units(space: str, quantity: str, arm: Arm | None = None) -> str:
+    """Display unit: deg for revolute joints, mm for prismatic ones, m for the tool."""
+    if space != "joint":
+        return "m" + SUFFIX[quantity]
+    kinds = sorted({"mm" if p else "deg" for p in arm.chain.prismatic}) if arm else ["deg"]
+    return " | ".join(k + SUFFIX[quantity] for k in kinds)
 
 
 def display_scale(space: str) -> float:
-    """Factor from SI to display units: degrees for joints, metres for the tool."""
-    return math.degrees(1.0) if space == "joint" else 1.0
+    """Factor from SI to display units for angles (degrees) and the tool (metres)."""
+    return DEG if space == "joint" else 1.0
+
+
+def axis_scales(traj: Trajectory) -> np.ndarray:
+    """Per planned axis, SI -> display: deg for revolute joints, mm for prismatic, m (task)."""
+    if traj.space != "joint":
+        return np.ones(traj.dim)
+    return np.where(traj.arm.chain.prismatic, 1000.0, DEG)
+
+
+def joint_scales(arm: Arm) -> np.ndarray:
+    return np.where(arm.chain.prismatic, 1000.0, DEG)
+
+
+def start_pose(arm: Arm) -> np.ndarray:
+    """Where the app shows a robot first: the seed's arm upright (q = 0), any other in its
+    ready pose (``webviz.robot_chain.home``)."""
+    if arm.family is not None:
+        return np.zeros(arm.dof)
+    from ..robot_chain import home
+
+    return np.array(home(arm))
+
+
+def default_waypoints(arm: Arm, q) -> list[np.ndarray]:
+    """Three waypoints to start with: the seed's for its arm; for any other robot, its tool
+    position at q and two points beside it, a tenth of its reach away (those it reaches)."""
+    if arm.family is not None:
+        return [np.array(p) for p in SEED_WAYPOINTS]
+    p0 = fk(arm, q)[:3, 3]
+    s = max(0.02, 0.1 * float(np.linalg.norm(p0)))
+    points = [p0, p0 + s * np.array([0.0, -1.0, -0.5]), p0 + s * np.array([0.0, 1.0, -0.5])]
+    ok = reachable(arm, np.array(points), q)
+    return [p for p, good in zip(points, ok) if good] or [p0]
 
 
 def default_limits(arm: Arm, space: str) -> dict[str, float]:
-    """The planner's default limits (SI), as one number per quantity for the UI."""
+    """The planner's default limits (SI), as one number per quantity for the UI (in joint
+    space for the revolute joints; a prismatic joint takes the same number in mm for deg)."""
     if space == "joint":
-        return {"vel": float(arm.vel_limits.min()), **JOINT_DEFAULTS}
+        rev = arm.vel_limits[~arm.chain.prismatic]
+        vel = float(rev.min()) if len(rev) else float(arm.vel_limits.min()) / MM_PER_DEG * 1e3
+        return {"vel": vel, **JOINT_DEFAULTS}
     return dict(TASK_DEFAULTS)
+
+
+def limits_for(arm: Arm, settings: Settings) -> Limits:
+    """The Trajectory panel's limits per planned axis, SI."""
+    values = (settings.vel, settings.acc, settings.jerk)
+    if settings.space != "joint" or not arm.chain.prismatic.any():
+        return Limits(*values)
+    factor = np.where(arm.chain.prismatic, DEG / 1000.0, 1.0)  # rad/s -> the same number mm/s
+    return Limits(*(tuple(float(v) for v in value * factor) for value in values))
 
 
 @dataclass(frozen=True)
 class Settings:
-    """Everything the Trajectory panel sets. Limits in SI for the chosen space."""
+    """Everything the Trajectory panel sets. Limits in SI for the chosen space (rad/s... for
+    the revolute joints in joint space; ``limits_for`` scales them for prismatic ones)."""
 
     method: str = "quintic"
     space: str = "joint"
@@ -58,7 +113,7 @@ class Settings:
     vel: float = 2 * math.pi  # the built-in arm's URDF speed limit
     acc: float = JOINT_DEFAULTS["acc"]
     jerk: float = JOINT_DEFAULTS["jerk"]
-    pitch: float | None = None  # rad; None: chosen
+    pitch: float | None = None  # rad; None: chosen (the seed family's arms only)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,13 +128,71 @@ class Outcome:
     series: dict = field(default_factory=dict)  # quantity -> series labels (after x)
 
 
-def reachable(arm: Arm, points) -> np.ndarray:
-    """Per tool-position waypoint: does any approach pitch reach it within the limits?"""
+def reachable(arm: Arm, points, q=None) -> np.ndarray:
+    """Per tool-position waypoint: can the arm reach it? The seed's family: with any approach
+    pitch within the limits; any other arm: with the tool's orientation at q (the one plans
+    hold), within the limits."""
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(P) == 0:
         return np.zeros(0, dtype=bool)
-    _, S = pitch_grid_ik(arm, P)
-    return (~np.isnan(S[..., 0])).any(axis=(0, 2))
+    if arm.family is not None:
+        _, S = pitch_grid_ik(arm, P)
+        return (~np.isnan(S[..., 0])).any(axis=(0, 2))
+    q = start_pose(arm) if q is None else np.asarray(q, dtype=float)
+    T = fk(arm, q)
+    out = []
+    for p in P:
+        T[:3, 3] = p
+        out.append(ik_numeric(arm, T, q0=q, restarts=8).converged)
+    return np.array(out, dtype=bool)
+
+
+def ik_solutions(arm: Arm, T, q, numeric: bool) -> tuple[np.ndarray, str]:
+    """IK solutions (k, dof) for a gizmo pose T from the arm at q, and what was solved. The
+    seed's family: the nearest pose it can hold (its pitch/roll projection), by the analytic
+    IK (every solution) or numerically; any other arm: numerical IK from q (the whole pose for
+    6 joints or more, else the position and the nearest orientation)."""
+    if arm.family is not None:
+        T = tool_pose(*tool_target(T))
+        if not numeric:
+            return ik(arm, T), "analytic"
+    r = ik_numeric(arm, T, q0=q, restarts=10)
+    kind = "numerical" if r.solved == "pose" or arm.family is not None else \
+        f"numerical ({r.solved})"  # (the family's target is one it can hold exactly)
+    return (r.q[None] if r.converged else np.zeros((0, arm.dof))), kind
+
+
+def why_unreachable(arm: Arm, T) -> str:
+    """Why a pose has no IK solution, in words."""
+    if arm.family is not None:
+        shoulder = np.array([0.0, 0.0, arm.family.lengths[0]])
+        dist = float(np.linalg.norm(T[:3, 3] - shoulder))
+        if dist > arm.family.reach:
+            return (f"{dist:.3f} m from the shoulder, beyond the arm's "
+                    f"{arm.family.reach:.3f} m reach.")
+        return "no solution within the joint limits for this position and approach pitch."
+    r = ik_numeric(arm, T, restarts=20)
+    if r.position_error > 1e-6:
+        return (f"no configuration within the joint limits reaches it: the nearest found is "
+                f"{1000 * r.position_error:.1f} mm away.")
+    return (f"the position is reachable, but not with this orientation (the nearest found is "
+            f"{math.degrees(r.orientation_error):.1f} deg off).")
+
+
+def jog(arm: Arm, q, direction: str, step: float = 0.01) -> tuple[np.ndarray, float]:
+    """Move the tool ``step`` m along a base axis ("x+", "z-", ...) by resolved rate (damped
+    pseudo-inverse; an arm of 6 joints or more keeps its orientation), in 10 sub-steps kept
+    inside the joint limits. Returns (q, how far it moved along the axis, m)."""
+    axis = {"x": 0, "y": 1, "z": 2}[direction[0]]
+    v = np.zeros(6 if arm.dof >= 6 else 3)
+    v[axis] = step if direction[1] == "+" else -step
+    q = np.asarray(q, dtype=float).copy()
+    start = fk(arm, q)[:3, 3]
+    for _ in range(10):
+        q = np.clip(q + resolved_rate(arm, q, v / 10, damping=1e-3), arm.limits[:, 0],
+                    arm.limits[:, 1])
+    moved = float((fk(arm, q)[:3, 3] - start) @ v[:3]) / step
+    return q, moved
 
 
 def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
@@ -92,8 +205,9 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
     t0 = time.perf_counter()
     traj = plan(settings.method, W, kind="position", space=settings.space, arm=arm,
                 duration=None if settings.fastest else settings.duration,
-                samples=settings.samples, via=via, pitch=settings.pitch, q_start=q_start,
-                limits=Limits(settings.vel, settings.acc, settings.jerk),
+                samples=settings.samples, via=via, q_start=q_start,
+                pitch=settings.pitch if arm.family is not None else None,
+                limits=limits_for(arm, settings),
                 on_violation="report")  # the lab shows what overshoots; it does not hide it
     ground = [v for v in traj.verdict.violations if v.quantity == "ground"]
     if ground:  # not a limit to compare against: the arm would hit the floor
@@ -106,16 +220,18 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
 
 
 def plot_data(traj: Trajectory) -> tuple[dict, dict]:
-    """uPlot data per quantity: (t, one series per axis, then +limit and -limit), display units."""
-    k = display_scale(traj.space)
+    """uPlot data per quantity: (t, one series per axis, then +limit and -limit), display units
+    (the limit lines where every axis shares one limit, in display units)."""
+    k = axis_scales(traj)
     t = np.asarray(traj.t, dtype=float)
     plots, series = {}, {}
     for order, name in enumerate(QUANTITIES):
         values = (traj.pos, traj.vel, traj.acc, traj.jerk)[order] * k
         data = [t] + [values[:, i].copy() for i in range(traj.dim)]
         labels = list(traj.axis_names)
-        if order >= 1:
-            lim = float(np.max(traj.limits[order])) * k
+        shown = np.asarray(traj.limits[order]) * k if order >= 1 else None
+        if shown is not None and np.ptp(shown) <= 1e-9 * shown.max():
+            lim = float(shown.max())
             data += [np.full_like(t, lim), np.full_like(t, -lim)]
             labels += ["+limit", "-limit"]
         plots[name], series[name] = tuple(data), tuple(labels)
@@ -133,8 +249,9 @@ def limits_table(outcome: Outcome) -> str:
     """HTML: per axis the peak and its % of the limit; anything over 100 % in red. In task
     space a second table gives the robot's joints against their own limits."""
     m, traj = outcome.metrics, outcome.traj
-    k = display_scale(traj.space)
-    head = "".join(f"<th>{q} ({units(traj.space, q)})</th>" for q in ("vel", "acc", "jerk"))
+    k = axis_scales(traj)
+    head = "".join(f"<th>{q} ({units(traj.space, q, traj.arm)})</th>"
+                   for q in ("vel", "acc", "jerk"))
     rows = [f"<tr><th>axis</th>{head}</tr>"]
     for i, name in enumerate(traj.axis_names):
         cells = []
@@ -143,22 +260,22 @@ def limits_table(outcome: Outcome) -> str:
                 cells.append(f"<td {RED}>impulsive</td>")
                 continue
             pct = m.percent[q][i]
-            text = f"{pct:.0f} % ({_num(m.peak[q][i] * k)})"
+            text = f"{pct:.0f} % ({_num(m.peak[q][i] * k[i])})"
             style = f" {RED}" if pct > 100 + 1e-7 else ""
             cells.append(f"<td{style}>{text}</td>")
         rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
     html = (TABLE + "".join(rows) + "</table>")
     if traj.space == "task" and m.joint_percent:
         quantities = [q for q in ("vel", "acc", "jerk") if q in m.joint_percent]
-        head = "".join(f"<th>{q} (deg/s{'' if q == 'vel' else '²' if q == 'acc' else '³'})"
-                       "</th>" for q in quantities)
+        head = "".join(f"<th>{q} ({units('joint', q, traj.arm)})</th>" for q in quantities)
+        kj = joint_scales(traj.arm)
         rows = [f"<tr><th>joint</th>{head}</tr>"]
         for i, name in enumerate(traj.joint_names):
             cells = []
             for q in quantities:
                 pct = m.joint_percent[q][i]
                 style = f" {RED}" if pct > 100 + 1e-7 else ""
-                cells.append(f"<td{style}>{pct:.0f} % ({_num(m.joint_peak[q][i] * DEG)})</td>")
+                cells.append(f"<td{style}>{pct:.0f} % ({_num(m.joint_peak[q][i] * kj[i])})</td>")
             rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
         html += ("<p style='font-size:0.8em;margin:0.4em 0 0'>The robot's joints, against "
                  "their own limits:</p>" + TABLE + "".join(rows) + "</table>")
@@ -166,7 +283,6 @@ def limits_table(outcome: Outcome) -> str:
 
 
 TABLE = '<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
-DEG = math.degrees(1.0)
 
 
 def violations_text(outcome: Outcome, limit: int = 8) -> str:

@@ -1,0 +1,148 @@
+"""The 3D scene of one tab: the robot with its meshes, the tool frame, the waypoints' gizmos, the
+tool path (red where a limit breaks), the compared paths and the IK gizmo."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import viser
+from viser.extras import ViserUrdf
+
+from ..kinematics import fk
+from ..meshes import display_model
+from . import model
+
+PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)  # the tool path, and where it breaks a limit
+OK_GREEN, BAD_RED, IK_BLUE = (40, 170, 80), (220, 40, 40), (60, 140, 255)
+
+
+def wxyz(R: np.ndarray) -> np.ndarray:
+    return viser.transforms.SO3.from_matrix(R).wxyz
+
+
+class Scene:
+    """``on_click(origin, direction)``, ``on_drag(i, position, phase)`` and ``on_ik()`` are the
+    session's handlers."""
+
+    def __init__(self, target, arm, *, size: float, on_click, on_drag, on_ik):
+        self.target, self.sc = target, target.scene
+        self.on_drag = on_drag
+        sc = self.sc
+        sc.set_up_direction("+z")
+        self.grid = None
+        sc.add_frame("/robot", show_axes=False)
+        self.urdf = None
+        self.note = ""
+        self.tool_frame = sc.add_frame("/tool_frame", axes_length=0.05, axes_radius=0.003)
+        self.now_marker = sc.add_icosphere("/now", radius=0.008, color=(255, 200, 0),
+                                           visible=False)
+        self.path = None
+        self.compare_paths: dict = {}
+        self.ik_gizmo = sc.add_transform_controls("/ik_target", scale=0.12, visible=False)
+        self.ik_ball = sc.add_icosphere("/ik_target/ball", radius=0.012, color=IK_BLUE)
+        self.ik_gizmo.on_update(lambda _: on_ik())
+        self.handles: list = []
+
+        @sc.on_click()
+        def _(event) -> None:
+            on_click(event.ray_origin, event.ray_direction)
+
+        self.set_robot(arm, size)
+
+    def set_robot(self, arm, size: float) -> None:
+        """Draw ``arm`` (replacing any robot drawn before); its held joints at their values.
+        Raises InvalidInputError for a mesh that is missing (see ``webviz.meshes``)."""
+        urdf, self.note = display_model(arm)
+        if self.urdf is not None:
+            with warnings.catch_warnings():  # ViserUrdf removes child nodes twice
+                warnings.simplefilter("ignore", UserWarning)
+                self.urdf.remove()
+        self.arm = arm
+        self.urdf = ViserUrdf(self.target, urdf, root_node_name="/robot")
+        names = self.urdf.get_actuated_joint_names()
+        index = {n: i for i, n in enumerate(arm.joint_names)}
+        self._slots = [index.get(n) for n in names]
+        self._held = np.array([arm.held.get(n, 0.0) for n in names])
+        span = max(1.2, round(2.0 * size, 1))
+        if self.grid is not None:
+            self.grid.remove()
+        self.grid = self.sc.add_grid("/ground", width=span, height=span, cell_size=0.05,
+                                     section_size=0.25, plane="xy")
+        self.ik_gizmo.scale = max(0.05, 0.12 * size)
+
+    def show_q(self, q: np.ndarray, marker: bool = False) -> None:
+        """Pose the robot at q (the tool frame, and the playback marker when asked)."""
+        cfg = self._held.copy()
+        for i, slot in enumerate(self._slots):
+            if slot is not None:
+                cfg[i] = q[slot]
+        T = fk(self.arm, q)
+        with self.target.atomic():
+            self.urdf.update_cfg(cfg)
+            self.tool_frame.position = T[:3, 3]
+            self.tool_frame.wxyz = wxyz(T[:3, :3])
+            if marker:
+                self.now_marker.position = T[:3, 3]
+                self.now_marker.visible = True
+
+    def set_waypoints(self, points, flags) -> None:
+        for h in self.handles:
+            h.remove()
+        self.handles = []
+        for i, (p, ok) in enumerate(zip(points, flags)):
+            g = self.sc.add_transform_controls(f"/waypoints/wp{i}", scale=0.05,
+                                               disable_rotations=True, position=p)
+            self.sc.add_icosphere(f"/waypoints/wp{i}/ball", radius=0.01,
+                                  color=OK_GREEN if ok else BAD_RED)
+            self.sc.add_label(f"/waypoints/wp{i}/label", f"{i + 1}" + ("" if ok else " ✗"),
+                              position=(0.0, 0.0, 0.025))
+            g.on_update(lambda event, i=i: self.on_drag(i, event.target.position, event.phase))
+            self.handles.append(g)
+
+    def draw_path(self, traj) -> None:
+        """The tool path, orange, and red where the motion breaks a limit."""
+        tool = np.asarray(traj.tool)
+        pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
+        bad = model.violation_mask(traj)
+        colors = np.where((bad[:-1] | bad[1:])[:, None, None], np.array(PATH_RED, np.uint8),
+                          np.array(PATH_ORANGE, np.uint8))
+        colors = np.broadcast_to(colors, pts.shape).astype(np.uint8)
+        self.path = self.sc.add_line_segments("/path", pts, colors=colors, thickness=3.0,
+                                              thickness_units="screen")
+
+    def draw_compare(self, rows) -> None:
+        shown = set()
+        for i, row in enumerate(rows):
+            if row.outcome is None:
+                continue
+            tool = np.asarray(row.outcome.traj.tool)
+            pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
+            color = model.COMPARE_COLORS[i % len(model.COMPARE_COLORS)]
+            rgb = tuple(int(color[k:k + 2], 16) for k in (1, 3, 5))
+            self.compare_paths[row.method] = self.sc.add_line_segments(
+                f"/compare/{row.method}", pts, colors=rgb, thickness=2.0,
+                thickness_units="screen")
+            shown.add(row.method)
+        for method in list(self.compare_paths):
+            if method not in shown:
+                self.compare_paths.pop(method).remove()
+
+    def clear_paths(self) -> None:
+        if self.path is not None:
+            self.path.remove()
+            self.path = None
+        self.draw_compare([])
+        self.now_marker.visible = False
+
+    def ik_target(self) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = viser.transforms.SO3(np.asarray(self.ik_gizmo.wxyz)).as_matrix()
+        T[:3, 3] = np.asarray(self.ik_gizmo.position)
+        return T
+
+    def place_ik(self, T: np.ndarray, visible: bool) -> None:
+        self.ik_gizmo.visible = visible
+        if visible:
+            self.ik_gizmo.position = T[:3, 3]
+            self.ik_gizmo.wxyz = wxyz(T[:3, :3])
