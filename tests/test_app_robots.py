@@ -127,7 +127,7 @@ def test_switching_robots_keeps_the_session_working(server):
         assert len(s.arm_panel.joints) == 5 and s.state.outcome.traj.arm is s.arm
         assert [r.method for r in s.state.compared] == ["trapezoid"]
         assert not [n for n in s.rec.notes if n[0] != "Cannot plan"]
-        s.arm_panel.robot.value = "webviz arm (built in)"
+        s.arm_panel.robot.value = "arm5"
         assert s.wait_idle(30) and s.arm.family is not None
         assert s.trajectory.pitch.visible
     finally:

@@ -117,7 +117,7 @@ def test_robots_lists_what_is_installed(tmp_path):
     out = webviz("robots", cwd=tmp_path)
     assert out.returncode == 0
     lines = out.stdout.splitlines()
-    assert lines[0].startswith("(default)") and any(line.startswith("ur5 ") for line in lines)
+    assert lines[0].startswith("arm5 ") and any(line.startswith("ur5 ") for line in lines)
     assert any(line.startswith("panda ") and "7 DOF" in line for line in lines)
 
 

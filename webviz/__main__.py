@@ -216,14 +216,11 @@ def _bench(args) -> int:
 
 def _robots() -> int:
     from . import robots
-    from .arm import load_arm
 
-    default = load_arm()
-    print(f"{'(default)':10s} {default.dof} DOF  webviz's built-in arm ({default.urdf_path})")
     names = robots.names()
     for name in names:
         print(f"{name:10s} {robots.describe(name)}")
-    if not names:
+    if names == ["arm5"]:
         print("no robot packages installed: pip install '.[robots]' adds UR3/5/10, Panda, "
               "SO-100/101, Kinova, xArm7, Z1")
     return 0

@@ -138,7 +138,8 @@ def load_arm(path: str | Path | None = None, *, tip: str | None = None,
                                 f"{type(path).__name__} {path!r}")
     if path is None:
         urdf_path = default_urdf()
-    elif isinstance(path, str) and not Path(path).exists() and robots.is_name(path):
+    elif isinstance(path, str) and (path in robots.ROBOTS or (not Path(path).exists()
+                                                              and robots.is_name(path))):
         urdf_path, named_tip, named_packages = robots.resolve(path)
         tip = named_tip if tip is None else tip
         packages = {**named_packages, **packages}

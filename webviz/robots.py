@@ -15,8 +15,10 @@ from pathlib import Path
 
 from .errors import InvalidInputError
 
-#: name -> (distribution, path inside its data directory, tool link or None, description)
+#: name -> (distribution, path inside its data directory, tool link or None, description);
+#: distribution None: a robot webviz itself ships
 ROBOTS = {
+    "arm5": (None, "urdf/arm5.urdf", None, "webviz's built-in 5-DOF arm (the seed's), the default"),
     "ur3": ("example-robot-data", "robots/ur_description/urdf/ur3_robot.urdf", None,
             "Universal Robots UR3, 6 DOF"),
     "ur5": ("example-robot-data", "robots/ur_description/urdf/ur5_robot.urdf", None,
@@ -59,8 +61,10 @@ def _data_dir(distribution: str) -> Path | None:
 
 def names() -> list[str]:
     """The robots whose files are installed, in the table's order."""
-    out = []
+    out = ["arm5"]
     for name, (dist, rel, _, _) in ROBOTS.items():
+        if dist is None:
+            continue
         base = _data_dir(dist)
         if base is not None and (base / rel).is_file():
             out.append(name)
@@ -77,6 +81,10 @@ def resolve(name: str) -> tuple[Path, str | None, dict]:
         known = ", ".join(ROBOTS)
         raise InvalidInputError(f"unknown robot {name!r}: give a URDF path, or one of {known}")
     dist, rel, tip, _ = ROBOTS[name]
+    if dist is None:
+        from .arm import default_urdf
+
+        return default_urdf(), tip, {}
     base = _data_dir(dist)
     if base is None or not (base / rel).is_file():
         raise InvalidInputError(f"robot {name!r} needs the {dist} package: "

@@ -21,7 +21,7 @@ from ..errors import WebvizError
 from ..files import csv_bytes, sidecar_bytes
 from ..kinematics import fk
 from . import model
-from .panels.arm import DEFAULT, ArmPanel
+from .panels.arm import ArmPanel, current_choice
 from .panels.compare import ComparePanel
 from .panels.limits import LimitsPanel
 from .panels.plots import PlotsPanel
@@ -306,11 +306,11 @@ class Session:
         """Another robot: the scene, the sliders, the limits and the waypoints start afresh;
         the planner keeps running. A robot that cannot be loaded leaves the current one."""
         try:
-            arm = load_arm(None if choice == DEFAULT else choice)
+            arm = load_arm(choice)
         except WebvizError as exc:
             self._error("Cannot load the robot", str(exc))
             with self.silently():
-                self.arm_panel.robot.value = model_choice(self.state.arm)
+                self.arm_panel.robot.value = current_choice(self.state.arm)
             return
         with self.lock:
             old = self.state.arm
@@ -321,7 +321,7 @@ class Session:
                 self._error("Cannot draw the robot", str(exc))
                 self.scene.set_robot(old, self.state.size)
                 with self.silently():
-                    self.arm_panel.robot.value = model_choice(old)
+                    self.arm_panel.robot.value = current_choice(old)
                 return
             self.state.set_arm(arm)
             self.state.space = self.trajectory.space.value
@@ -401,7 +401,3 @@ class Session:
                 panel.set_joints(q)
 
 
-def model_choice(arm) -> str:
-    from .panels.arm import current_choice
-
-    return current_choice(arm)

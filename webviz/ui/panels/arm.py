@@ -10,14 +10,13 @@ import numpy as np
 from ... import robots
 from .. import model
 
-DEFAULT = "webviz arm (built in)"
 JOG = ("x-", "x+", "y-", "y+", "z-", "z+")
 
 
 def robot_choices(arm) -> tuple[str, ...]:
-    """The picker's options: webviz's arm, the installed robots, and the running one when it
-    came from a URDF path."""
-    out = [DEFAULT, *robots.names()]
+    """The picker's options: the robots installed by name (``webviz.robots.names()``: webviz's
+    arm first), and the running one when it came from a URDF path."""
+    out = list(robots.names())
     if current_choice(arm) not in out:
         out.append(current_choice(arm))
     return tuple(out)
@@ -28,10 +27,6 @@ def current_choice(arm) -> str:
         path, _, _ = robots.resolve(name)
         if path.resolve() == arm.urdf_path:
             return name
-    from ...arm import default_urdf
-
-    if arm.urdf_path == default_urdf().resolve():
-        return DEFAULT
     return f"{arm.name} ({arm.urdf_path.name})"
 
 

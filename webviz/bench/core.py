@@ -1,46 +1,15 @@
-"""The benchmark behind ``python -m webviz bench``: medians and spreads, measured in one run.
-
-Each case is timed by repeated calls after a warm-up; the cases of a section are interleaved
-round by round so that machine noise hits them alike. Results are plain dicts (``run``), which
-``format_table`` renders for people and ``--json`` prints for machines.
-"""
+"""The planning back end's sections: kinematics, laws (against plain numpy and the seed),
+methods, quality, the verdict's cost, the oracles (ruckig, toppra). Seed-arm motions."""
 
 from __future__ import annotations
 
-import platform
 import time
-from collections.abc import Callable
 
 import numpy as np
 
-from .arm import load_arm
-from .kinematics import fk, ik, ik_numeric
-
-
-def _stats(seconds: list[float]) -> dict:
-    a = np.asarray(seconds)
-    return {
-        "median": float(np.median(a)),
-        "p10": float(np.percentile(a, 10)),
-        "p90": float(np.percentile(a, 90)),
-        "worst": float(a.max()),
-        "n": int(a.size),
-    }
-
-
-def time_interleaved(cases: dict[str, Callable[[], object]], rounds: int,
-                     warmup: int = 2) -> dict[str, dict]:
-    """Time each callable ``rounds`` times, round-robin, after ``warmup`` untimed rounds."""
-    for _ in range(warmup):
-        for f in cases.values():
-            f()
-    samples: dict[str, list[float]] = {name: [] for name in cases}
-    for _ in range(rounds):
-        for name, f in cases.items():
-            t0 = time.perf_counter()
-            f()
-            samples[name].append(time.perf_counter() - t0)
-    return {name: _stats(s) for name, s in samples.items()}
+from ..arm import load_arm
+from ..kinematics import fk, ik, ik_numeric
+from .timing import _stats, time_interleaved
 
 
 def bench_kinematics(quick: bool = False) -> dict:
@@ -142,9 +111,9 @@ PLAIN = {
 
 
 def bench_laws(quick: bool = False) -> dict:
-    from .laws import METHODS
-    from .limits import Limits
-    from .planning import plan
+    from ..laws import METHODS
+    from ..limits import Limits
+    from ..planning import plan
 
     q0, q1, T = BENCH_QA, BENCH_QB, 1.0
     W = np.stack([q0, q1])
@@ -222,9 +191,9 @@ def bench_oracles(quick: bool = False) -> dict:
     """scurve vs ruckig and optimal vs toppra, in the same run (both optional packages)."""
     import logging
 
-    from .laws import LAWS, LawInput
-    from .limits import Limits
-    from .planning import plan
+    from ..laws import LAWS, LawInput
+    from ..limits import Limits
+    from ..planning import plan
 
     cases, notes = {}, []
     W2 = np.stack([BENCH_QA, BENCH_QB])
@@ -256,96 +225,6 @@ def bench_oracles(quick: bool = False) -> dict:
     return {"cases": cases, "notes": notes}
 
 
-# ----------------------------------------------------------------------------- app
-
-
-def bench_app(quick: bool = False) -> dict:
-    """Server-side replan latency, playback frame rate and (with chromium) page-ready time."""
-    import contextlib
-    import sys
-
-    with contextlib.redirect_stdout(sys.stderr):  # viser's banners: keep --json output clean
-        return _bench_app(quick)
-
-
-def _bench_app(quick: bool) -> dict:
-    import shutil
-
-    try:
-        import viser
-
-        from .ui.session import Session
-    except ImportError:
-        return {"cases": {}, "notes": ["viser is not installed: no app benchmark"]}
-    from .laws import METHODS
-
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    notes = []
-    try:
-        session = Session(server, load_arm(), notify=lambda *a: notes.append(a[1]),
-                          download=lambda *a: None)
-        session.wait_idle()
-        session.state.waypoints = [np.array(p) for p in ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25),
-                                                    (0.16, 0.05, 0.25), (0.05, -0.2, 0.35))]
-        session.trajectory.samples.value = 1000
-        session.wait_idle()
-        cases = {}
-        for method in METHODS:
-            with session.silently():
-                session.trajectory.method.value = method
-                session.trajectory.via.value = "pass" if method in ("spline", "optimal") else "stop"
-            cases.update(time_interleaved(
-                {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
-                3 if quick else 15, warmup=1))
-        frames = session.frames
-        session.state.playing = True
-        time.sleep(1.0 if quick else 3.0)
-        session.state.playing = False
-        fps = (session.frames - frames) / (1.0 if quick else 3.0)
-        session.close()
-    finally:
-        server.stop()
-    out = {"cases": cases, "notes": notes, "playback_fps": fps}
-    out["notes"].append(f"playback: {fps:.1f} frames per second (target >= 30)")
-    chromium = shutil.which("chromium")
-    if chromium:
-        try:
-            out["page_ready_s"] = _page_ready(chromium, 2 if quick else 5)
-            out["notes"].append(f"page ready in headless chromium: median "
-                                f"{np.median(out['page_ready_s']):.2f} s over "
-                                f"{len(out['page_ready_s'])} loads")
-        except ImportError:
-            out["notes"].append("playwright is not installed: no page-ready time")
-    return out
-
-
-def _page_ready(chromium: str, loads: int) -> list[float]:
-    """Seconds from navigation to the GUI's first widget, in fresh browser contexts."""
-    from playwright.sync_api import sync_playwright
-
-    from .ui.app import start
-
-    app = start(port=0)
-    times = []
-    try:
-        with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=[
-                "--no-sandbox", "--disable-gpu", "--headless=new",
-                "--enable-unsafe-swiftshader", "--disable-background-networking"])
-            for _ in range(loads):
-                context = browser.new_context()
-                page = context.new_page()
-                t0 = time.perf_counter()
-                page.goto(app.url)
-                page.wait_for_selector("text=Method", timeout=30_000)
-                times.append(time.perf_counter() - t0)
-                context.close()
-            browser.close()
-    finally:
-        app.stop()
-    return times
-
-
 # ----------------------------------------------------------------------------- methods, quality
 
 SEED_TASK = np.array([[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]])  # the seed's task benchmark
@@ -353,9 +232,9 @@ SEED_TASK = np.array([[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]])  # the seed's tas
 
 def _random_motions(count: int, seed: int = 2026) -> list[tuple[str, np.ndarray]]:
     """Seeded random waypoint sets the arm reaches: joint sets, and tool-position sets."""
-    from .errors import WebvizError
-    from .kinematics import fk
-    from .planning import plan
+    from ..errors import WebvizError
+    from ..kinematics import fk
+    from ..planning import plan
 
     arm = load_arm()
     rng = np.random.default_rng(seed)
@@ -380,9 +259,9 @@ def _random_motions(count: int, seed: int = 2026) -> list[tuple[str, np.ndarray]
 def bench_methods(quick: bool = False) -> dict:
     """Every method, joint (5 axes) and task (3 axes) space, 50 and 1000 samples, on the seed's
     benchmark motion and on seeded random waypoint sets; as fast as the limits allow."""
-    from .errors import WebvizError
-    from .laws import LAWS, METHODS
-    from .planning import plan
+    from ..errors import WebvizError
+    from ..laws import LAWS, METHODS
+    from ..planning import plan
 
     motions = [("seed", "joint", np.stack([BENCH_QA, BENCH_QB]), "joint"),
                ("seed", "task", SEED_TASK, "position")]
@@ -417,9 +296,9 @@ def bench_methods(quick: bool = False) -> dict:
 def bench_quality(quick: bool = False) -> dict:
     """Per method on the same waypoints and limits: duration, peak use of the limits, ISJ,
     LDLJ, SPARC, planning time."""
-    from .laws import LAWS, METHODS
-    from .metrics import metrics, quality
-    from .planning import plan
+    from ..laws import LAWS, METHODS
+    from ..metrics import metrics, quality
+    from ..planning import plan
 
     sets = {"seed task motion": (SEED_TASK, "task"),
             "4 task waypoints": (np.array([[0.15, 0.15, 0.35], [0.16, -0.05, 0.25],
@@ -453,8 +332,8 @@ def bench_verdict(quick: bool = False) -> dict:
     and sampling, in task space the pitch and the branch chosen at the samples (the IK on
     every branch at every sample, the first that stays in range), nothing checked between
     them. ``ratio`` = plan / sampled."""
-    from .laws import METHODS
-    from .planning import plan
+    from ..laws import METHODS
+    from ..planning import plan
 
     motions = {"joint": np.stack([BENCH_QA, BENCH_QB]), "task": SEED_TASK}
     group, rows = {}, []
@@ -479,11 +358,11 @@ def bench_verdict(quick: bool = False) -> dict:
 def sampled_plan(method: str, W, space: str, samples: int):
     """The plan without the verdict, as webviz planned before it (see ``bench_verdict``):
     (t, joints (N, dof)). Seed-family arm, default limits, tool positions in task space."""
-    from .arm5 import ik_jets
-    from .laws import LAWS, LawInput
-    from .limits import robot_limits
-    from .planning import _limits, default_arm
-    from .robot_arm5 import pitch_candidates
+    from ..arm5 import ik_jets
+    from ..laws import LAWS, LawInput
+    from ..limits import robot_limits
+    from ..planning import _limits, default_arm
+    from ..robot_arm5 import pitch_candidates
 
     arm = default_arm()
     law = LAWS[method]
@@ -511,156 +390,3 @@ def sampled_plan(method: str, W, space: str, samples: int):
         if whole.any():
             return t, angles[:, int(np.argmax(whole))]
     raise RuntimeError("no branch for the bench motion")
-
-
-SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "methods": bench_methods,
-            "quality": bench_quality, "verdict": bench_verdict, "oracles": bench_oracles,
-            "app": bench_app}
-
-
-def machine() -> dict:
-    import os
-
-    import scipy
-
-    from . import __version__
-
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh
-                       if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    versions = {}
-    for name in ("viser", "ruckig", "toppra"):
-        try:
-            from importlib.metadata import version
-
-            versions[name] = version(name)
-        except Exception:
-            versions[name] = "not installed"
-    return {
-        "webviz": __version__,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        **versions,
-        "machine": platform.machine(),
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "system": f"{platform.system()} {platform.release()}",
-    }
-
-
-def run(sections: list[str] | None = None, quick: bool = False) -> dict:
-    names = list(SECTIONS) if not sections else sections
-    return {"machine": machine(), "quick": quick,
-            "sections": {name: SECTIONS[name](quick) for name in names}}
-
-
-def chart_svg(result: dict) -> str:
-    """A bar chart (SVG, no plotting library): median planning time per method, joint and
-    task space, 1000 samples, the seed's motions; and each method's duration on the seed's
-    task motion under the same limits."""
-    cases = result["sections"]["methods"]["cases"]
-    rows = result["sections"]["quality"]["quality"]
-    methods = list(dict.fromkeys(r["method"] for r in rows))
-    width, bar, gap, left = 760, 14, 14, 92
-    top = 40
-    height = top + len(methods) * (2 * bar + gap) + 40
-    def find(method, space):
-        for k, s in cases.items():
-            parts = k.split()
-            if parts[0] == method and parts[1] == space and parts[2] == "1000" and "seed" in k:
-                return s["median"] * 1e3
-        return float("nan")
-    times = {(m, sp): find(m, sp) for m in methods for sp in ("joint", "task")}
-    durations = {r["method"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
-    tmax = max(v for v in times.values() if v == v)
-    dmax = max(durations.values())
-    half = (width - left - 40) / 2
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-           'font-family="sans-serif" font-size="11">',
-           f'<rect width="{width}" height="{height}" fill="white"/>',
-           f'<text x="{left}" y="18" font-size="13">planning time, 1000 samples (ms, median)'
-           '</text>',
-           f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion '
-           '(s)</text>']
-    colors = {"joint": "#3182bd", "task": "#e6550d"}
-    for i, m in enumerate(methods):
-        y = top + i * (2 * bar + gap)
-        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{m}</text>')
-        for j, sp in enumerate(("joint", "task")):
-            v = times[(m, sp)]
-            w = 0 if v != v else (half - 40) * v / tmax
-            out.append(f'<rect x="{left}" y="{y + j * bar}" width="{w:.1f}" height="{bar - 2}" '
-                       f'fill="{colors[sp]}"/>')
-            out.append(f'<text x="{left + w + 4:.1f}" y="{y + j * bar + bar - 4}">{v:.2f}</text>')
-        d = durations.get(m, 0.0)
-        w = (half - 40) * d / dmax
-        x0 = left + half + 30
-        out.append(f'<rect x="{x0}" y="{y + bar / 2}" width="{w:.1f}" height="{bar}" '
-                   'fill="#31a354"/>')
-        out.append(f'<text x="{x0 + w + 4:.1f}" y="{y + bar + bar / 2 - 3}">{d:.3f}</text>')
-    y = height - 14
-    out.append(f'<rect x="{left}" y="{y - 9}" width="10" height="10" fill="{colors["joint"]}"/>'
-               f'<text x="{left + 14}" y="{y}">joint space (5 axes)</text>'
-               f'<rect x="{left + 140}" y="{y - 9}" width="10" height="10" '
-               f'fill="{colors["task"]}"/><text x="{left + 154}" y="{y}">task space (3 axes)'
-               '</text>')
-    out.append("</svg>")
-    return "\n".join(out)
-
-
-def _ms(s: float) -> str:
-    return f"{s * 1e3:9.3f}"
-
-
-def format_table(result: dict) -> str:
-    m = result["machine"]
-    lines = [f"webviz {m['webviz']} bench on {m['cpu']} ({m['cores']} cores), {m['system']} "
-             f"{m['machine']}" + ("  (--quick)" if result["quick"] else ""),
-             f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, viser "
-             f"{m['viser']}, ruckig {m['ruckig']}, toppra {m['toppra']}"]
-    for section, data in result["sections"].items():
-        lines.append("")
-        lines.append(f"[{section}]  times in ms: median  (p10 - p90)  worst, n runs")
-        width = max((len(k) for k in data["cases"]), default=0)
-        for name, s in data["cases"].items():
-            extra = ""
-            if "solve_rate" in s:
-                extra = (f"  solve rate {s['solve_rate'] * 100:.2f} %, "
-                         f"median {s['median_iterations']:.0f} iterations")
-            lines.append(f"  {name:<{width}}  {_ms(s['median'])}  ({_ms(s['p10']).strip()} - "
-                         f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}")
-        for note in data.get("notes", ()):
-            lines.append(f"  note: {note}")
-        if "quality" in data:
-            lines.append("  per method, same waypoints and limits (as fast as they allow): "
-                         "duration s, peak % of vel/acc/jerk limits, ISJ, LDLJ, SPARC, "
-                         "deviation mm")
-            for r in data["quality"]:
-                imp = ("  impulsive " + "/".join(r["impulsive"])) if r["impulsive"] else ""
-                lines.append(
-                    f"    {r['motion']:<18} {r['method']:<9} {r['duration']:7.3f} s  "
-                    f"{r['vel_pct']:5.0f}/{r['acc_pct']:4.0f}/{r['jerk_pct']:5.0f} %  "
-                    f"ISJ {r['isj']:9.3g}  LDLJ {r['ldlj']:7.2f}  SPARC {r['sparc']:6.3f}  "
-                    f"{r['max_deviation_mm']:5.1f} mm{imp}")
-        if "verdict" in data:
-            lines.append("  the whole-path checks, same run: plan (with its verdict) ms, the "
-                         "sampled plan as before ms, ratio")
-            for r in data["verdict"]:
-                lines.append(f"    {r['method']:<9} {r['space']:<5}  {_ms(r['plan'])} ms  "
-                             f"{_ms(r['sampled'])} ms  {r['ratio']:5.2f}x")
-        if "comparison" in data:
-            lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
-                         "the law, and vs the seed's figures")
-            for row in data["comparison"]:
-                plain = (f"{row['ratio_to_plain']:5.2f}x plain" if "ratio_to_plain" in row
-                         else " " * 11)
-                seed = (f"{row['speedup_vs_seed']:7.1f}x faster than the seed"
-                        if "speedup_vs_seed" in row else "")
-                lines.append(f"    {row['method']:<10} {row['samples']:>5} samples  "
-                             f"{_ms(row['webviz'])} ms  {plain}  {seed}")
-    return "\n".join(lines)

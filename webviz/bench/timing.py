@@ -1,0 +1,35 @@
+"""Timing: repeated calls after a warm-up, the cases of a group interleaved round by round so
+that machine noise hits them alike; medians and spreads."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+
+def _stats(seconds: list[float]) -> dict:
+    a = np.asarray(seconds)
+    return {
+        "median": float(np.median(a)),
+        "p10": float(np.percentile(a, 10)),
+        "p90": float(np.percentile(a, 90)),
+        "worst": float(a.max()),
+        "n": int(a.size),
+    }
+
+
+def time_interleaved(cases: dict[str, Callable[[], object]], rounds: int,
+                     warmup: int = 2) -> dict[str, dict]:
+    """Time each callable ``rounds`` times, round-robin, after ``warmup`` untimed rounds."""
+    for _ in range(warmup):
+        for f in cases.values():
+            f()
+    samples: dict[str, list[float]] = {name: [] for name in cases}
+    for _ in range(rounds):
+        for name, f in cases.items():
+            t0 = time.perf_counter()
+            f()
+            samples[name].append(time.perf_counter() - t0)
+    return {name: _stats(s) for name, s in samples.items()}
