@@ -55,8 +55,10 @@ def silent_excesses(traj, dense, rtol: float = 1e-6) -> list[tuple]:
     step = traj.duration / (len(t) - 1)
 
     def covered(quantity, axis, when):
-        return any(v.quantity == quantity and v.axis == axis
-                   and v.t0 - 2 * step <= when <= v.t1 + 2 * step for v in reported)
+        return any(
+            v.quantity == quantity and v.axis == axis and v.t0 - 2 * step <= when <= v.t1 + 2 * step
+            for v in reported
+        )
 
     if np.isnan(q).any():  # the plan said the arm follows the path: it must
         return [("reach", "", float(t[np.argmax(np.isnan(q[:, 0]))]), math.nan)]

@@ -13,8 +13,10 @@ from webviz.kinematics import fk, tool_pose
 viser = pytest.importorskip("viser")
 from webviz.ui.session import Session  # noqa: E402
 
-SEED = "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],\n  [0.16, 0.05, 0.25],\n" \
-       "  [0.05, -0.25, 0.45],]"
+SEED = (
+    "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],\n  [0.16, 0.05, 0.25],\n"
+    "  [0.05, -0.25, 0.45],]"
+)
 
 
 class Recorder:
@@ -135,12 +137,15 @@ def test_upload_the_seeds_file_flags_the_unreachable_waypoint(session):
     assert title == "Cannot plan" and "waypoints[3]" in body and "out of reach" in body
 
 
-@pytest.mark.parametrize("name, data, message", [
-    ("w.yml", b"points: [[0, 0", "not valid YAML"),
-    ("w.txt", b"points: []", "unknown waypoint format"),
-    ("w.yml", b"#" * 1_000_001, "at most 1,000,000 bytes"),
-    ("w.yml", b"joints: [[0, 0, 0], [1, 1, 1]]", "joints need 5 columns"),
-])
+@pytest.mark.parametrize(
+    "name, data, message",
+    [
+        ("w.yml", b"points: [[0, 0", "not valid YAML"),
+        ("w.txt", b"points: []", "unknown waypoint format"),
+        ("w.yml", b"#" * 1_000_001, "at most 1,000,000 bytes"),
+        ("w.yml", b"joints: [[0, 0, 0], [1, 1, 1]]", "joints need 5 columns"),
+    ],
+)
 def test_bad_uploads_notify_and_change_nothing(session, name, data, message):
     before = [w.copy() for w in session.state.waypoints]
     session.upload(name, data)
@@ -210,8 +215,10 @@ def test_robot_limit_violations_are_listed_and_their_stretch_of_path_is_red(sess
     from webviz.ui.scene import PATH_ORANGE, PATH_RED
 
     # joint space, pass-through: the spline takes the shoulder past its range
-    session.state.waypoints = [np.array(p) for p in
-                         ([0.189, -0.065, 0.24], [-0.025, -0.135, 0.116], [-0.273, 0.099, 0.075])]
+    session.state.waypoints = [
+        np.array(p)
+        for p in ([0.189, -0.065, 0.24], [-0.025, -0.135, 0.116], [-0.273, 0.099, 0.075])
+    ]
     session.trajectory.method.value = "spline"
     session.request_replan()
     settle(session)
@@ -235,9 +242,11 @@ def test_task_space_table_has_the_joints_against_their_own_limits(session):
     settle(session)
     traj = session.state.outcome.traj
     assert "The robot's joints, against their own limits" in session.limits.table.content
-    assert any(v.quantity == "vel" and v.axis in traj.joint_names
-               for v in traj.verdict.violations)
-    assert "#d62728" in session.limits.table.content and "velocity" in session.limits.violations.content
+    assert any(v.quantity == "vel" and v.axis in traj.joint_names for v in traj.verdict.violations)
+    assert (
+        "#d62728" in session.limits.table.content
+        and "velocity" in session.limits.violations.content
+    )
 
 
 def test_a_plan_through_the_floor_or_the_base_axis_is_refused_and_the_last_stays(session):
@@ -255,8 +264,7 @@ def test_a_plan_through_the_floor_or_the_base_axis_is_refused_and_the_last_stays
     session.trajectory.space.value = "joint"
     settle(session)
     assert session.state.outcome is good
-    assert "refused:" in session.rec.notes[-1][1] and "below the ground" in \
-        session.rec.notes[-1][1]
+    assert "refused:" in session.rec.notes[-1][1] and "below the ground" in session.rec.notes[-1][1]
 
 
 def test_joint_sliders_and_pose_readout(session):
@@ -272,10 +280,13 @@ def test_jogging_moves_the_tool_by_resolved_rate(session):
     after = fk(session.arm, session.state.q)[:3, 3]
     np.testing.assert_allclose(after - before, [0.0, 0.0, 0.01], atol=5e-4)
     session.jog("x-")
-    np.testing.assert_allclose(fk(session.arm, session.state.q)[:3, 3] - after, [-0.01, 0, 0],
-                               atol=5e-4)
+    np.testing.assert_allclose(
+        fk(session.arm, session.state.q)[:3, 3] - after, [-0.01, 0, 0], atol=5e-4
+    )
     assert session.arm.within_limits(session.state.q)
-    assert session.arm_panel.joints[0].value == pytest.approx(math.degrees(session.state.q[0]), abs=0.01)
+    assert session.arm_panel.joints[0].value == pytest.approx(
+        math.degrees(session.state.q[0]), abs=0.01
+    )
     session.state.q = np.array([0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
     session.jog("z+")
     assert "stopped short" in session.arm_panel.pose.content
@@ -295,8 +306,15 @@ def test_ik_gizmo_follows_and_refuses_the_unreachable(session):
     q_before = session.state.q.copy()
     session.scene.ik_gizmo.position = (0.6, 0.0, 0.3)
     session.solve_ik()
-    assert "unreachable" in session.arm_panel.ik_note.content and "reach" in session.arm_panel.ik_note.content
-    assert np.array_equal(session.state.q, q_before) and session.scene.ik_ball.color == (220, 40, 40)
+    assert (
+        "unreachable" in session.arm_panel.ik_note.content
+        and "reach" in session.arm_panel.ik_note.content
+    )
+    assert np.array_equal(session.state.q, q_before) and session.scene.ik_ball.color == (
+        220,
+        40,
+        40,
+    )
     session.arm_panel.numeric.value = True
     session.scene.ik_gizmo.position = T[:3, 3]
     session.solve_ik()
@@ -305,18 +323,31 @@ def test_ik_gizmo_follows_and_refuses_the_unreachable(session):
 
 def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
     rng = np.random.default_rng(1234)
-    ops = ["add", "move", "delete", "method", "space", "limits", "play", "scrub", "via",
-           "samples", "fastest"]
+    ops = [
+        "add",
+        "move",
+        "delete",
+        "method",
+        "space",
+        "limits",
+        "play",
+        "scrub",
+        "via",
+        "samples",
+        "fastest",
+    ]
 
     def step():
         op = ops[int(rng.integers(len(ops)))]
         if op == "add":
-            session.on_scene_click((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0),
-                                   (0.0, 0.0, -1.0))
+            session.on_scene_click(
+                (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 1.0), (0.0, 0.0, -1.0)
+            )
         elif op == "move" and session.state.waypoints:
             i = int(rng.integers(len(session.state.waypoints)))
-            session.on_waypoint_drag(i, rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.45]),
-                                     rng.choice(["update", "end"]))
+            session.on_waypoint_drag(
+                i, rng.uniform([-0.3, -0.3, 0.0], [0.3, 0.3, 0.45]), rng.choice(["update", "end"])
+            )
         elif op == "delete" and len(session.state.waypoints) > 2:
             session.state.selected = int(rng.integers(len(session.state.waypoints)))
             session.edit_waypoints(rng.choice(["Delete", "Up", "Down"]))
@@ -368,8 +399,13 @@ def test_the_server_binds_loopback_prints_its_url_and_stops_on_ctrl_c(tmp_path):
     import sys
     import urllib.request
 
-    p = subprocess.Popen([sys.executable, "-m", "webviz", "--port", "0"], cwd=tmp_path,
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "webviz", "--port", "0"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         line = ""
         while "webviz is running at" not in line:
@@ -390,8 +426,13 @@ def test_a_bad_urdf_is_one_line_before_any_server_starts(tmp_path):
     import subprocess
     import sys
 
-    out = subprocess.run([sys.executable, "-m", "webviz", "--urdf", "missing.urdf"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    out = subprocess.run(
+        [sys.executable, "-m", "webviz", "--urdf", "missing.urdf"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert out.returncode == 2 and out.stderr.strip().count("\n") == 0
     assert "missing.urdf' does not exist" in out.stderr
 
@@ -421,8 +462,10 @@ def test_compare_view_rows_paths_and_errors(session):
     session.trajectory.duration.value = 0.2  # too short for trapezoid: a row says so, others plan
     settle(session)
     assert "too short for trapezoid" in session.compare.table.content
-    assert set(session.scene.compare_paths) == {"quintic", "optimal"} or \
-        "too short for optimal" in session.compare.table.content
+    assert (
+        set(session.scene.compare_paths) == {"quintic", "optimal"}
+        or "too short for optimal" in session.compare.table.content
+    )
     for method in ("quintic", "trapezoid", "optimal"):
         session.compare.boxes[method].value = False
     settle(session)

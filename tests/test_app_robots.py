@@ -81,8 +81,7 @@ def test_waypoints_are_reached_at_the_tools_current_orientation(server):
         traj = s.state.outcome.traj
         assert traj.space == "task"
         poses = webviz.fk(s.arm, traj.q)
-        np.testing.assert_allclose(poses[:, :3, :3], np.repeat(R[None], len(poses), 0),
-                                   atol=1e-8)
+        np.testing.assert_allclose(poses[:, :3, :3], np.repeat(R[None], len(poses), 0), atol=1e-8)
         np.testing.assert_allclose(poses[-1, :3, 3], s.state.waypoints[-1], atol=1e-9)
     finally:
         s.close()
@@ -147,7 +146,8 @@ def test_a_missing_mesh_is_named_or_drawn_with_collision_geometry(tmp_path):
     model_, note = meshes.display_model(arm)  # the collision mesh stands in
     assert "forearm_link" in note and "collision geometry" in note
     gone = text.replace("visual/forearm.dae", "visual/no_such_forearm.dae").replace(
-        "collision/forearm.stl", "collision/no_such_forearm.stl")
+        "collision/forearm.stl", "collision/no_such_forearm.stl"
+    )
     path.write_text(gone)
     with pytest.raises(webviz.InvalidInputError, match="no_such_forearm.dae.*forearm_link"):
         meshes.display_model(webviz.load_arm(path))

@@ -55,31 +55,38 @@ def test_urdf_loads_with_yourdfpy_without_warnings():
 
 
 def test_installed_copy_finds_its_urdf_from_any_directory(tmp_path):
-    code = ("import webviz, pathlib; arm = webviz.load_arm(); "
-            "assert pathlib.Path(arm.urdf_path).is_file(); print(arm.dof, arm.urdf_path)")
-    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
-                         text=True, check=True)
+    code = (
+        "import webviz, pathlib; arm = webviz.load_arm(); "
+        "assert pathlib.Path(arm.urdf_path).is_file(); print(arm.dof, arm.urdf_path)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
+    )
     assert out.stdout.startswith("5 ")
 
 
 def test_another_urdf_of_the_family(tmp_path):
     text = default_urdf().read_text()
     text = text.replace('xyz="0 0 0.099"', 'xyz="0 0 0.2"').replace(
-        'upper="2.8797932657906435"', 'upper="2.5"')
+        'upper="2.8797932657906435"', 'upper="2.5"'
+    )
     path = tmp_path / "long.urdf"
     path.write_text(text)
     arm = webviz.load_arm(path)
     assert arm.family.lengths[1] == 0.2
     assert arm.limits[3, 1] == 2.5
-    np.testing.assert_allclose(webviz.fk(arm, np.zeros(5))[:3, 3],
-                               [0, 0, 0.155 + 0.2 + 0.095 + 0.16],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        webviz.fk(arm, np.zeros(5))[:3, 3], [0, 0, 0.155 + 0.2 + 0.095 + 0.16], atol=1e-12
+    )
 
 
-@pytest.mark.parametrize("content, message", [
-    ("not xml at all", "is not a readable URDF"),
-    ("<robot name='x'><link name='a'/></robot>", "no movable joint between the root link 'a'"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("not xml at all", "is not a readable URDF"),
+        ("<robot name='x'><link name='a'/></robot>", "no movable joint between the root link 'a'"),
+    ],
+)
 def test_bad_files_are_refused_with_the_reason(tmp_path, content, message):
     path = tmp_path / "bad.urdf"
     path.write_text(content)

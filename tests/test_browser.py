@@ -18,11 +18,24 @@ import webviz
 pytestmark = pytest.mark.browser
 
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM = next((p for p in (shutil.which("chromium"), shutil.which("chromium-browser"),
-                             "/usr/bin/chromium") if p and Path(p).exists()), None)
-ARGS = ["--no-sandbox", "--disable-gpu", "--headless=new", "--enable-unsafe-swiftshader",
-        "--disable-background-networking", "--disable-component-update", "--no-first-run",
-        "--disable-sync"]
+CHROMIUM = next(
+    (
+        p
+        for p in (shutil.which("chromium"), shutil.which("chromium-browser"), "/usr/bin/chromium")
+        if p and Path(p).exists()
+    ),
+    None,
+)
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--headless=new",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+    "--disable-sync",
+]
 PROJECT = """([name, dx, dy, dz]) => {
   const m = window.__viserMutable;
   const ref = m.nodeRefFromName[name];
@@ -69,8 +82,9 @@ class Tab:
         self.app = app
         known = set(app.sessions)
         self.external, self.console = [], []
-        self.context = browser.new_context(viewport={"width": 1400, "height": 900},
-                                           accept_downloads=True)
+        self.context = browser.new_context(
+            viewport={"width": 1400, "height": 900}, accept_downloads=True
+        )
         self.context.route("**/*", self._route)
         self.page = self.context.new_page()
         self.page.on("console", lambda m: m.type == "error" and self.console.append(m.text))
@@ -102,7 +116,9 @@ class Tab:
         uuid = self.session.plots.plots[quantity]._impl.uuid
         return self.page.evaluate(
             "(u) => { const c = window.__viserTestpoints.uplots[u];"
-            " return c ? c.chart.data.map(a => Array.from(a)) : null }", uuid)
+            " return c ? c.chart.data.map(a => Array.from(a)) : null }",
+            uuid,
+        )
 
     def wait_for(self, predicate, timeout=20.0):
         end = time.monotonic() + timeout
@@ -132,8 +148,9 @@ def test_loads_offline_without_errors_and_lists_every_method(tab):
     for method in webviz.METHODS:
         assert tab.page.get_by_role("option", name=method, exact=True).is_visible()
     tab.page.keyboard.press("Escape")
-    shot = ROOT / "static" / "screenshot.png" if os.environ.get("WEBVIZ_UPDATE_SCREENSHOT") \
-        else None
+    shot = (
+        ROOT / "static" / "screenshot.png" if os.environ.get("WEBVIZ_UPDATE_SCREENSHOT") else None
+    )
     if shot:
         close = tab.page.locator(".mantine-Notification-closeButton")
         for i in range(close.count()):
@@ -181,7 +198,9 @@ def test_dragging_a_waypoint_gizmo_replans(tab):
     assert tab.wait_for(lambda: s.state.waypoints[1][2] > before[2] + 0.01)
     assert s.wait_idle() and s.planner.planned > plans
     tool = webviz.fk(s.arm, s.state.outcome.traj.waypoints[1])[:3, 3]
-    np.testing.assert_allclose(tool, s.state.waypoints[1], atol=1e-9)  # planned through the new spot
+    np.testing.assert_allclose(
+        tool, s.state.waypoints[1], atol=1e-9
+    )  # planned through the new spot
 
 
 def test_the_csv_download_is_a_valid_trajectory(tab, tmp_path):
@@ -220,13 +239,17 @@ def test_the_compare_view_overlays_paths_and_tabulates_metrics(tab):
     tab.tab("Compare")
     for method in ("scurve", "optimal"):
         tab.page.get_by_label(f"compare {method}").check()
-    assert tab.wait_for(lambda: [r.method for r in tab.session.state.compared] == ["scurve",
-                                                                             "optimal"])
+    assert tab.wait_for(
+        lambda: [r.method for r in tab.session.state.compared] == ["scurve", "optimal"]
+    )
     table = tab.page.locator("table", has_text="LDLJ")
     assert table.is_visible() and "scurve" in table.inner_text()
-    assert tab.wait_for(lambda: tab.page.evaluate(
-        "() => ['/compare/scurve', '/compare/optimal'].every("
-        "n => window.__viserMutable.nodeRefFromName[n] !== undefined)"))
+    assert tab.wait_for(
+        lambda: tab.page.evaluate(
+            "() => ['/compare/scurve', '/compare/optimal'].every("
+            "n => window.__viserMutable.nodeRefFromName[n] !== undefined)"
+        )
+    )
 
 
 @pytest.fixture(scope="module")
@@ -239,8 +262,7 @@ def ur5_app():
     a.stop()
 
 
-def test_a_real_robot_loads_offline_with_its_meshes_plans_and_exports(browser, ur5_app,
-                                                                        tmp_path):
+def test_a_real_robot_loads_offline_with_its_meshes_plans_and_exports(browser, ur5_app, tmp_path):
     tab = Tab(browser, ur5_app)
     try:
         s = tab.session
@@ -270,10 +292,15 @@ def test_the_robot_picker_switches_the_scene_and_keeps_planning(tab):
     tab.page.get_by_role("combobox", name="Robot").click()
     tab.page.get_by_role("option", name="panda", exact=True).click()
     s = tab.session
-    assert tab.wait_for(lambda: s.arm.name == "panda" and s.wait_idle(1)
-                        and s.state.outcome is not None and s.state.outcome.traj.arm is s.arm)
-    assert tab.wait_for(lambda: tab.page.get_by_text("panda_joint7 (deg)",
-                                                     exact=True).is_visible())
+    assert tab.wait_for(
+        lambda: (
+            s.arm.name == "panda"
+            and s.wait_idle(1)
+            and s.state.outcome is not None
+            and s.state.outcome.traj.arm is s.arm
+        )
+    )
+    assert tab.wait_for(lambda: tab.page.get_by_text("panda_joint7 (deg)", exact=True).is_visible())
     assert len(s.arm_panel.joints) == 7 and not tab.console
     tab.tab("Trajectory")
     tab.page.get_by_label("Method").click()

@@ -34,8 +34,14 @@ def base_motion(rng, samples):
     return traj
 
 
-FAULTS = ("speed spike", "range excursion", "acceleration step", "ground dip",
-          "backward time stamp", "repeated time stamp")
+FAULTS = (
+    "speed spike",
+    "range excursion",
+    "acceleration step",
+    "ground dip",
+    "backward time stamp",
+    "repeated time stamp",
+)
 
 
 def inject(fault, traj, rng):
@@ -52,7 +58,7 @@ def inject(fault, traj, rng):
         return columns(t, q, vel if with_vel else None), ("vel", NAMES[j]), {}
     if fault == "range excursion":
         hi = ARM.limits[j, 1]
-        q[i:i + 3, j] = hi + float(rng.uniform(1e-4, 0.2))
+        q[i : i + 3, j] = hi + float(rng.uniform(1e-4, 0.2))
         return columns(t, q), ("position", NAMES[j]), {}
     if fault == "acceleration step":  # a pulse: +a, then -a, each over w samples
         dt = t[1] - t[0]
@@ -62,8 +68,9 @@ def inject(fault, traj, rng):
         tau2 = np.clip(t - t[i] - step, 0.0, step)
         q[:, j] += 0.5 * a * tau1**2 + a * step * tau2 - 0.5 * a * tau2**2
         vel[:, j] += a * (tau1 - tau2)
-        acc[:, j] += np.where((t >= t[i]) & (t < t[i] + step), a, 0.0) \
-            - np.where((t >= t[i] + step) & (t < t[i] + 2 * step), a, 0.0)
+        acc[:, j] += np.where((t >= t[i]) & (t < t[i] + step), a, 0.0) - np.where(
+            (t >= t[i] + step) & (t < t[i] + 2 * step), a, 0.0
+        )
         cols = columns(t, q, vel, acc) if with_vel else columns(t, q)
         # a jump of a in acceleration between samples is a jerk of about a / dt there
         return cols, ("jerk", NAMES[j]), {"jerk": a / (20 * dt)}
@@ -87,8 +94,11 @@ def test_a_seeded_fault_set_is_found_every_time(fault):
         assert webviz.check(traj).ok  # clean before the fault
         cols, (quantity, axis), limits = inject(fault, traj, rng)
         report = webviz.check(cols, limits=webviz.Limits(**limits))
-        hits = [v for v in report.violations if v.quantity == quantity
-                and (axis is None or v.axis == axis)]
+        hits = [
+            v
+            for v in report.violations
+            if v.quantity == quantity and (axis is None or v.axis == axis)
+        ]
         assert hits, (fault, [v.describe() for v in report.violations])
 
 
@@ -98,8 +108,7 @@ def test_webviz_files_pass_with_no_false_alarm(tmp_path):
     task-space files (joint angles only) that run the joints at 100 % of their speed."""
     rng = np.random.default_rng(1000)
     written = 0
-    T3 = np.array([[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25],
-                   [0.05, -0.2, 0.35]])
+    T3 = np.array([[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25], [0.05, -0.2, 0.35]])
     while written < 1000:
         method = webviz.METHODS[written % len(webviz.METHODS)]
         space = ("joint", "task")[(written // len(webviz.METHODS)) % 2]
@@ -110,8 +119,13 @@ def test_webviz_files_pass_with_no_false_alarm(tmp_path):
             W = T3[: int(rng.integers(2, 5))] + rng.normal(0, 0.01, (1, 3))
         lim = webviz.Limits(acc=float(rng.uniform(2, 20)), jerk=float(rng.uniform(20, 400)))
         try:
-            traj = webviz.plan(method, W, space=space, samples=int(rng.integers(2, 3000)),
-                               joint_limits=lim if rng.random() < 0.3 else None)
+            traj = webviz.plan(
+                method,
+                W,
+                space=space,
+                samples=int(rng.integers(2, 3000)),
+                joint_limits=lim if rng.random() < 0.3 else None,
+            )
         except webviz.WebvizError:
             continue
         path = tmp_path / f"t{written % 10}.csv"
@@ -133,14 +147,19 @@ def test_what_a_report_checks_and_says():
     assert any(v.quantity == "acc" for v in with_limits.violations)
 
 
-@pytest.mark.parametrize("source, message", [
-    ({"t": [0.0, 1.0]}, "no column for joint 'base_yaw': give one column per joint"),
-    ({"base_yaw": [0.0]}, "no 't' column"),
-    ({"t": [0.0], **{n: [0.0] for n in NAMES}}, "need at least 2 samples"),
-    ({"t": [0.0, 1.0], **{n: [0.0, 0.1] for n in NAMES[:-1]}, NAMES[-1]: [0.0, np.nan]},
-     r"wrist_roll\[1\] = nan must be finite"),
-    (3, "check\\(\\) takes a CSV path, a Trajectory or a mapping"),
-])
+@pytest.mark.parametrize(
+    "source, message",
+    [
+        ({"t": [0.0, 1.0]}, "no column for joint 'base_yaw': give one column per joint"),
+        ({"base_yaw": [0.0]}, "no 't' column"),
+        ({"t": [0.0], **{n: [0.0] for n in NAMES}}, "need at least 2 samples"),
+        (
+            {"t": [0.0, 1.0], **{n: [0.0, 0.1] for n in NAMES[:-1]}, NAMES[-1]: [0.0, np.nan]},
+            r"wrist_roll\[1\] = nan must be finite",
+        ),
+        (3, "check\\(\\) takes a CSV path, a Trajectory or a mapping"),
+    ],
+)
 def test_bad_sources_are_named(source, message):
     with pytest.raises(webviz.InvalidInputError, match=message):
         webviz.check(source)
@@ -150,8 +169,9 @@ def test_bad_sources_are_named(source, message):
 
 
 def run(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "webviz", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "webviz", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def test_cli_exit_codes_and_lines(tmp_path):
@@ -172,10 +192,12 @@ def test_cli_exit_codes_and_lines(tmp_path):
     assert "position" in lines[0] and "above its upper limit" in lines[0]
     assert lines[-1].endswith("1 violation") and len(lines) == 2
 
-    for args, message in ((["missing.csv"], "missing.csv does not exist"),
-                          (["good.json"], "no 't' column"),
-                          (["good.csv", "--vmax", "-1"], r"joint vmax\[0\] = -1.0 must be > 0"),
-                          (["good.csv", "--urdf", "nope.urdf"], "nope.urdf' does not exist")):
+    for args, message in (
+        (["missing.csv"], "missing.csv does not exist"),
+        (["good.json"], "no 't' column"),
+        (["good.csv", "--vmax", "-1"], r"joint vmax\[0\] = -1.0 must be > 0"),
+        (["good.csv", "--urdf", "nope.urdf"], "nope.urdf' does not exist"),
+    ):
         out = run("check", *args, cwd=tmp_path)
         assert out.returncode == 2, (args, out.stdout)
         assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
@@ -185,35 +207,80 @@ def test_cli_exit_codes_and_lines(tmp_path):
 
 
 def test_cli_plan_refuses_a_broken_plan_unless_allowed(tmp_path):
-    (tmp_path / "w.yml").write_text("joints: [[0, 0, -2.8, 0, 0], [0, 0, 2.35, 0, 0], "
-                                    "[0, 0, 2.28, 0, 0]]\n")
-    refused = run("plan", "--method", "spline", "--waypoints", "w.yml", "--out", "t.csv",
-                  cwd=tmp_path)
+    (tmp_path / "w.yml").write_text(
+        "joints: [[0, 0, -2.8, 0, 0], [0, 0, 2.35, 0, 0], [0, 0, 2.28, 0, 0]]\n"
+    )
+    refused = run(
+        "plan", "--method", "spline", "--waypoints", "w.yml", "--out", "t.csv", cwd=tmp_path
+    )
     assert refused.returncode == 2 and not (tmp_path / "t.csv").exists()
     assert "elbow position 2.854 rad is above its upper limit" in refused.stderr
     assert len(refused.stderr.strip().splitlines()) == 1
-    allowed = run("plan", "--method", "spline", "--waypoints", "w.yml", "--out", "t.csv",
-                  "--allow-violations", cwd=tmp_path)
+    allowed = run(
+        "plan",
+        "--method",
+        "spline",
+        "--waypoints",
+        "w.yml",
+        "--out",
+        "t.csv",
+        "--allow-violations",
+        cwd=tmp_path,
+    )
     assert allowed.returncode == 0 and (tmp_path / "t.csv").exists()
     assert allowed.stderr.strip().splitlines() == [
         "webviz: violation: " + v.describe()
-        for v in webviz.plan("spline", [[0, 0, -2.8, 0, 0], [0, 0, 2.35, 0, 0],
-                                        [0, 0, 2.28, 0, 0]],
-                             on_violation="report").verdict.violations]
+        for v in webviz.plan(
+            "spline",
+            [[0, 0, -2.8, 0, 0], [0, 0, 2.35, 0, 0], [0, 0, 2.28, 0, 0]],
+            on_violation="report",
+        ).verdict.violations
+    ]
     audit = run("check", "t.csv", cwd=tmp_path)  # the audit finds it too, from the file
     assert audit.returncode == 1 and "elbow position" in audit.stdout
 
 
 def test_cli_robot_limits_and_law_options(tmp_path):
-    (tmp_path / "w.yml").write_text("joints: [[0.1, 0.2, 0.3, 0.1, 0], "
-                                    "[0.9, 0.5, 0.9, 0.4, 0.2]]\n")
-    out = run("plan", "--method", "trapezoid", "--waypoints", "w.yml", "--out", "a.csv",
-              "--joint-jmax", "50", cwd=tmp_path)
+    (tmp_path / "w.yml").write_text(
+        "joints: [[0.1, 0.2, 0.3, 0.1, 0], [0.9, 0.5, 0.9, 0.4, 0.2]]\n"
+    )
+    out = run(
+        "plan",
+        "--method",
+        "trapezoid",
+        "--waypoints",
+        "w.yml",
+        "--out",
+        "a.csv",
+        "--joint-jmax",
+        "50",
+        cwd=tmp_path,
+    )
     assert out.returncode == 2 and "jerk is impulsive at t = 0 s" in out.stderr
-    out = run("plan", "--method", "optimal", "--waypoints", "w.yml", "--out", "b.csv",
-              "--grid", "200", cwd=tmp_path)
+    out = run(
+        "plan",
+        "--method",
+        "optimal",
+        "--waypoints",
+        "w.yml",
+        "--out",
+        "b.csv",
+        "--grid",
+        "200",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
-    out = run("plan", "--method", "quintic", "--waypoints", "w.yml", "--out", "c.csv",
-              "--grid", "200", cwd=tmp_path)
+    out = run(
+        "plan",
+        "--method",
+        "quintic",
+        "--waypoints",
+        "w.yml",
+        "--out",
+        "c.csv",
+        "--grid",
+        "200",
+        cwd=tmp_path,
+    )
     assert out.returncode == 2 and "grid is not an option of quintic" in out.stderr
     assert not (Path(tmp_path) / "c.csv").exists()

@@ -13,14 +13,27 @@ GOOD = "points: [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]\n"
 
 
 def webviz(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "webviz", *args], capture_output=True,
-                          text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "webviz", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def test_plan_writes_csv_and_sidecar_and_prints_one_line(tmp_path):
     (tmp_path / "w.yml").write_text(GOOD)
-    out = webviz("plan", "--method", "quintic", "--waypoints", "w.yml", "--space", "task",
-                 "--samples", "50", "--out", "traj.csv", cwd=tmp_path)
+    out = webviz(
+        "plan",
+        "--method",
+        "quintic",
+        "--waypoints",
+        "w.yml",
+        "--space",
+        "task",
+        "--samples",
+        "50",
+        "--out",
+        "traj.csv",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert out.stdout.count("\n") == 1
     assert "duration" in out.stdout and "x " in out.stdout and "%" in out.stdout
@@ -30,8 +43,22 @@ def test_plan_writes_csv_and_sidecar_and_prints_one_line(tmp_path):
 
 def test_limits_and_duration_flags(tmp_path):
     (tmp_path / "w.yml").write_text(GOOD)
-    out = webviz("plan", "--method", "trapezoid", "--waypoints", "w.yml", "--vmax", "1,2,3,4,5",
-                 "--amax", "4", "--duration", "5", "--out", "a.csv", cwd=tmp_path)
+    out = webviz(
+        "plan",
+        "--method",
+        "trapezoid",
+        "--waypoints",
+        "w.yml",
+        "--vmax",
+        "1,2,3,4,5",
+        "--amax",
+        "4",
+        "--duration",
+        "5",
+        "--out",
+        "a.csv",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     assert "duration 5 s" in out.stdout
 
@@ -61,11 +88,15 @@ BAD = [
 def test_bad_input_is_one_line_nonzero_and_writes_nothing(tmp_path, extra, message):
     import re
 
-    files = {"w.yml": GOOD, "broken.yml": "points: [[0, 0", "four.yml":
-             "points: [[0, 0, 0, 0], [1, 1, 1, 1]]", "nan.yml": "points: [[0, 0, .nan], [1, 1, 1]]",
-             "one.yml": "points: [[0.1, 0, 0.3]]",
-             "dup.yml": "points: [[0.15, 0.15, 0.35], [0.15, 0.15, 0.35]]",
-             "seed.yml": SEED.read_text()}
+    files = {
+        "w.yml": GOOD,
+        "broken.yml": "points: [[0, 0",
+        "four.yml": "points: [[0, 0, 0, 0], [1, 1, 1, 1]]",
+        "nan.yml": "points: [[0, 0, .nan], [1, 1, 1]]",
+        "one.yml": "points: [[0.1, 0, 0.3]]",
+        "dup.yml": "points: [[0.15, 0.15, 0.35], [0.15, 0.15, 0.35]]",
+        "seed.yml": SEED.read_text(),
+    }
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     before = set(tmp_path.iterdir())
@@ -91,10 +122,24 @@ def test_plan_and_check_on_a_robot_by_name_with_joint_named_waypoints(tmp_path):
     q0 = np.array(home(ur5))
     names = list(ur5.joint_names)
     rows = [q0, q0 + 0.2]
-    (tmp_path / "w.csv").write_text(",".join(names[::-1]) + "\n" + "\n".join(
-        ",".join(repr(float(v)) for v in r[::-1]) for r in rows) + "\n")
-    out = webviz("plan", "--robot", "ur5", "--method", "scurve", "--waypoints", "w.csv",
-                 "--out", "traj.csv", cwd=tmp_path)
+    (tmp_path / "w.csv").write_text(
+        ",".join(names[::-1])
+        + "\n"
+        + "\n".join(",".join(repr(float(v)) for v in r[::-1]) for r in rows)
+        + "\n"
+    )
+    out = webviz(
+        "plan",
+        "--robot",
+        "ur5",
+        "--method",
+        "scurve",
+        "--waypoints",
+        "w.csv",
+        "--out",
+        "traj.csv",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
     header = (tmp_path / "traj.csv").read_text().splitlines()[0].split(",")
     assert header[:7] == ["t", *names]
@@ -102,12 +147,37 @@ def test_plan_and_check_on_a_robot_by_name_with_joint_named_waypoints(tmp_path):
     np.testing.assert_allclose(traj.q[0], q0, atol=1e-12)  # the columns found their joints
     out = webviz("check", "traj.csv", "--robot", "ur5", cwd=tmp_path)
     assert out.returncode == 0, out.stdout + out.stderr
-    out = webviz("plan", "--urdf", str(ur5.urdf_path), "--tip", "wrist_3_link", "--method",
-                 "quintic", "--waypoints", "w.csv", "--space", "task", "--out", "t2.csv",
-                 cwd=tmp_path)
+    out = webviz(
+        "plan",
+        "--urdf",
+        str(ur5.urdf_path),
+        "--tip",
+        "wrist_3_link",
+        "--method",
+        "quintic",
+        "--waypoints",
+        "w.csv",
+        "--space",
+        "task",
+        "--out",
+        "t2.csv",
+        cwd=tmp_path,
+    )
     assert out.returncode == 0, out.stderr
-    out = webviz("plan", "--robot", "ur5", "--method", "quintic", "--waypoints", "w.csv",
-                 "--package-dir", "nonsense", "--out", "t3.csv", cwd=tmp_path)
+    out = webviz(
+        "plan",
+        "--robot",
+        "ur5",
+        "--method",
+        "quintic",
+        "--waypoints",
+        "w.csv",
+        "--package-dir",
+        "nonsense",
+        "--out",
+        "t3.csv",
+        cwd=tmp_path,
+    )
     assert out.returncode == 2 and out.stderr.count("\n") == 1
     assert "--package-dir 'nonsense' must be NAME=PATH" in out.stderr
     assert not (tmp_path / "t3.csv").exists()

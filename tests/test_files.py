@@ -23,7 +23,7 @@ def test_csv_round_trip_is_exact(tmp_path, space, waypoints):
     assert np.array_equal(back.tool, traj.tool)
     header = csv_path.read_text().splitlines()[0].split(",")
     names = list(traj.axis_names)
-    assert header[:1 + len(names)] == ["t", *names]
+    assert header[: 1 + len(names)] == ["t", *names]
     assert header[1 + len(names)] == f"{names[0]}_vel"
     assert header[-1] == ("ee_z" if space == "joint" else "wrist_roll")
     assert len(csv_path.read_text().splitlines()) == 124
@@ -57,33 +57,51 @@ def test_no_files_when_writing_fails(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("name, text, kind, shape", [
-    ("w.yml", "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],]", "position", (2, 3)),
-    ("w.yaml", "joints:\n  - [0, 0.1, 0.2, 0.3, 0.4]\n  - [0.1, 0.1, 0.2, 0.3, 0.4]\n",
-     "joint", (2, 5)),
-    ("w.json", '{"points": [[0.1, 0, 0.3], [0.2, 0, 0.3], [0.2, 0.1, 0.3]]}', "position",
-     (3, 3)),
-    ("w.csv", "x,y,z\n0.1,0,0.3\n0.2,0,0.3\n", "position", (2, 3)),
-    ("w.csv", "base_yaw,shoulder,elbow,wrist_pitch,wrist_roll\n0,0,0,0,0\n1,0,0,0,0\n", "joint",
-     (2, 5)),
-])
+@pytest.mark.parametrize(
+    "name, text, kind, shape",
+    [
+        ("w.yml", "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],]", "position", (2, 3)),
+        (
+            "w.yaml",
+            "joints:\n  - [0, 0.1, 0.2, 0.3, 0.4]\n  - [0.1, 0.1, 0.2, 0.3, 0.4]\n",
+            "joint",
+            (2, 5),
+        ),
+        (
+            "w.json",
+            '{"points": [[0.1, 0, 0.3], [0.2, 0, 0.3], [0.2, 0.1, 0.3]]}',
+            "position",
+            (3, 3),
+        ),
+        ("w.csv", "x,y,z\n0.1,0,0.3\n0.2,0,0.3\n", "position", (2, 3)),
+        (
+            "w.csv",
+            "base_yaw,shoulder,elbow,wrist_pitch,wrist_roll\n0,0,0,0,0\n1,0,0,0,0\n",
+            "joint",
+            (2, 5),
+        ),
+    ],
+)
 def test_waypoint_formats(name, text, kind, shape):
     W, k = parse_waypoints(text, name)
     assert k == kind and W.shape == shape
 
 
-@pytest.mark.parametrize("name, text, message", [
-    ("w.yml", "points: [[0.1, 0.2]", "not valid YAML"),
-    ("w.yml", "stuff: [[0, 0, 0], [1, 1, 1]]", "exactly one of 'points'"),
-    ("w.yml", "points: [[0, 0, 0], [1, 1]]", "all of the same length"),
-    ("w.yml", "points: [[0, 0, .nan], [1, 1, 1]]", "waypoint 0 value 2 is nan"),
-    ("w.yml", "points: [[0, 0, 0]]", "need at least 2 waypoints, found 1"),
-    ("w.json", "{points: 1}", "not valid JSON"),
-    ("w.csv", "0.1,0,0.3\n0.2,0,0.3\n", "the first row must be a header"),
-    ("w.csv", "x,y,z\n0.1,0\n", "line 2 has 2 values, the header has 3"),
-    ("w.csv", "x,y,z\n0.1,a,0\n0,0,0\n", "line 2 holds a value that is not a number"),
-    ("w.txt", "points: []", "unknown waypoint format '.txt'"),
-])
+@pytest.mark.parametrize(
+    "name, text, message",
+    [
+        ("w.yml", "points: [[0.1, 0.2]", "not valid YAML"),
+        ("w.yml", "stuff: [[0, 0, 0], [1, 1, 1]]", "exactly one of 'points'"),
+        ("w.yml", "points: [[0, 0, 0], [1, 1]]", "all of the same length"),
+        ("w.yml", "points: [[0, 0, .nan], [1, 1, 1]]", "waypoint 0 value 2 is nan"),
+        ("w.yml", "points: [[0, 0, 0]]", "need at least 2 waypoints, found 1"),
+        ("w.json", "{points: 1}", "not valid JSON"),
+        ("w.csv", "0.1,0,0.3\n0.2,0,0.3\n", "the first row must be a header"),
+        ("w.csv", "x,y,z\n0.1,0\n", "line 2 has 2 values, the header has 3"),
+        ("w.csv", "x,y,z\n0.1,a,0\n0,0,0\n", "line 2 holds a value that is not a number"),
+        ("w.txt", "points: []", "unknown waypoint format '.txt'"),
+    ],
+)
 def test_bad_waypoint_files(name, text, message):
     with pytest.raises(webviz.InvalidInputError, match=message):
         parse_waypoints(text, name)

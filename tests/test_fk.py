@@ -29,8 +29,13 @@ def test_urdf_equals_dh_and_fk_at_2000_configurations(arm, rng):
 def test_dh_rows_are_the_seeds(arm):
     l1, l2, l3, l4, l5 = 0.155, 0.099, 0.095, 0.055, 0.105
     h = np.pi / 2
-    expected = [[0, l1, 0, h], [h, 0, l2, np.pi], [0, 0, l3, np.pi], [-h, 0, 0, -h],
-                [0, l4 + l5, 0, 0]]
+    expected = [
+        [0, l1, 0, h],
+        [h, 0, l2, np.pi],
+        [0, 0, l3, np.pi],
+        [-h, 0, 0, -h],
+        [0, l4 + l5, 0, 0],
+    ]
     np.testing.assert_allclose(arm.family.dh, expected, rtol=0, atol=1e-15)
 
 
@@ -52,14 +57,17 @@ def test_out_of_limit_q_is_computed_as_given(arm):
     assert not np.allclose(T, webviz.fk(arm, np.clip(q, arm.limits[:, 0], arm.limits[:, 1])))
 
 
-@pytest.mark.parametrize("q, message", [
-    ([0.0, 0.0, 0.0, np.nan, 0.0], r"q\[3\] = nan must be finite"),
-    ([0.0, np.inf, 0.0, 0.0, 0.0], r"q\[1\] = inf must be finite"),
-    ([0.0, 0.0, 0.0], r"q must have shape \(\.\.\., 5\), got shape \(3,\)"),
-    ([[0.0] * 5, [0.0, 0.0, 0.0, 0.0, np.nan]], r"q\[1, 4\] = nan"),
-    ("abc", "q must be an array of numbers"),
-    ([[1.0, 2.0], [3.0]], "q must be an array of numbers"),
-])
+@pytest.mark.parametrize(
+    "q, message",
+    [
+        ([0.0, 0.0, 0.0, np.nan, 0.0], r"q\[3\] = nan must be finite"),
+        ([0.0, np.inf, 0.0, 0.0, 0.0], r"q\[1\] = inf must be finite"),
+        ([0.0, 0.0, 0.0], r"q must have shape \(\.\.\., 5\), got shape \(3,\)"),
+        ([[0.0] * 5, [0.0, 0.0, 0.0, 0.0, np.nan]], r"q\[1, 4\] = nan"),
+        ("abc", "q must be an array of numbers"),
+        ([[1.0, 2.0], [3.0]], "q must be an array of numbers"),
+    ],
+)
 def test_bad_q_names_the_entry(arm, q, message):
     for f in (webviz.fk, webviz.jacobian):
         with pytest.raises(webviz.InvalidInputError, match=message):

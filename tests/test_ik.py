@@ -126,7 +126,8 @@ def test_single_pose_returns_k_by_dof_in_branch_order(arm):
     assert np.array_equal(S, slots[~np.isnan(slots[:, 0])])
     # front branches point q1 at the wrist, back ones q1 + pi; elbow q3 >= 0 first
     assert np.isclose(angle_diff(S[2, 0], S[0, 0]), -np.pi) or np.isclose(
-        angle_diff(S[2, 0], S[0, 0]), np.pi)
+        angle_diff(S[2, 0], S[0, 0]), np.pi
+    )
     assert S[0, 2] >= 0 and S[1, 2] <= 0
     assert np.array_equal(S, webviz.ik(arm, T))  # deterministic
 
@@ -150,7 +151,8 @@ def test_poses_inside_the_shoulder_have_no_solutions(arm, rng):
     wrist = np.array([0, 0, l1]) + direction * rng.uniform(0, abs(l2 - l3) * 0.99, (n, 1))
     pitch = rng.uniform(-np.pi, np.pi, n)
     R = webviz.arm5._rz(np.arctan2(wrist[:, 1], wrist[:, 0])) @ webviz.arm5._ry(
-        np.pi / 2 - pitch)  # approach in the vertical plane through the wrist: holdable
+        np.pi / 2 - pitch
+    )  # approach in the vertical plane through the wrist: holdable
     T = np.tile(np.eye(4), (n, 1, 1))
     T[:, :3, :3] = R
     T[:, :3, 3] = wrist + (l4 + l5) * R[:, :, 2]
@@ -193,13 +195,16 @@ def test_tool_target_projects_any_rotation_onto_a_holdable_one(arm, rng):
     assert np.abs(a[:, 0] * p[:, 1] - a[:, 1] * p[:, 0]).max() < 1e-12
 
 
-@pytest.mark.parametrize("T, message", [
-    (np.eye(3), r"T must have shape \(\.\.\., 4, 4\)"),
-    (np.diag([1.0, 1.0, -1.0, 1.0]), "determinant"),
-    (np.diag([1.0, 2.0, 1.0, 1.0]), "not orthonormal"),
-    (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1.0]]), "bottom row"),
-    (np.full((4, 4), np.nan), r"T\[0, 0\] = nan must be finite"),
-])
+@pytest.mark.parametrize(
+    "T, message",
+    [
+        (np.eye(3), r"T must have shape \(\.\.\., 4, 4\)"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "determinant"),
+        (np.diag([1.0, 2.0, 1.0, 1.0]), "not orthonormal"),
+        (np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1.0]]), "bottom row"),
+        (np.full((4, 4), np.nan), r"T\[0, 0\] = nan must be finite"),
+    ],
+)
 def test_bad_poses_are_named(arm, T, message):
     with pytest.raises(webviz.InvalidInputError, match=message):
         webviz.ik(arm, T)
@@ -220,13 +225,20 @@ def test_folded_elbow_of_an_arm_whose_limits_allow_it(tmp_path):
     text = default_urdf().read_text()
     text = text.replace('xyz="0 0 0.099"', 'xyz="0 0 0.095"').replace(
         'lower="-2.8797932657906435" upper="2.356194490192345"',
-        'lower="-3.141592653589793" upper="3.141592653589793"')
+        'lower="-3.141592653589793" upper="3.141592653589793"',
+    )
     path = tmp_path / "folding.urdf"
     path.write_text(text)
     arm = webviz.load_arm(path)
     assert arm.family.lengths[1] == arm.family.lengths[2] == 0.095
-    q = np.array([[0.3, 0.4, np.pi, 0.2, 0.1], [0.3, 0.4, -np.pi, -0.2, 0.1],
-                  [0.0, 0.7, np.pi, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 0.5]])
+    q = np.array(
+        [
+            [0.3, 0.4, np.pi, 0.2, 0.1],
+            [0.3, 0.4, -np.pi, -0.2, 0.1],
+            [0.0, 0.7, np.pi, 0.0, 0.0],
+            [1.0, 0.0, 0.0, 0.0, 0.5],
+        ]
+    )
     found, singular = check_round_trip(arm, q)
     S = webviz.ik(arm, webviz.fk(arm, q))
     assert not np.isnan(S[~np.isnan(S[..., 0])]).any()

@@ -44,6 +44,7 @@ def test_unreachable_targets_are_reported_not_hidden(arm):
     with pytest.raises(webviz.NotConvergedError, match="did not converge: error"):
         r.solution()
 
+
 def test_an_orientation_a_5dof_arm_cannot_hold_gets_the_nearest_it_can(arm):
     T = webviz.fk(arm, np.array([0.3, 0.5, 0.4, 0.2, 0.1]))
     T[:3, :3] = webviz.arm5._rz(0.5) @ T[:3, :3]
@@ -89,16 +90,19 @@ def test_starts_from_q0(arm):
     assert np.abs(r.q - q).max() < 1e-6  # the nearby branch, not another
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"T": np.eye(3)}, r"T must have shape \(\.\.\., 4, 4\)"),
-    ({"T": np.zeros(2), "position_only": True}, "a pose .* or a position"),
-    ({"T": [0.1, np.nan, 0.2], "position_only": True}, r"T\[1\] = nan"),
-    ({"T": np.eye(4), "q0": [0, 0, np.inf, 0, 0]}, r"q0\[2\] = inf"),
-    ({"T": np.eye(4), "tol": 0}, "tol = 0.0 must be > 0"),
-    ({"T": np.eye(4), "restarts": "x"}, "restarts = 'x' must be a whole number, not a str"),
-    ({"T": np.eye(4), "max_iterations": 2.5}, "max_iterations = 2.5 must be a whole number"),
-    ({"T": np.eye(4), "seed": True}, "seed = True must be a whole number, not a boolean"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"T": np.eye(3)}, r"T must have shape \(\.\.\., 4, 4\)"),
+        ({"T": np.zeros(2), "position_only": True}, "a pose .* or a position"),
+        ({"T": [0.1, np.nan, 0.2], "position_only": True}, r"T\[1\] = nan"),
+        ({"T": np.eye(4), "q0": [0, 0, np.inf, 0, 0]}, r"q0\[2\] = inf"),
+        ({"T": np.eye(4), "tol": 0}, "tol = 0.0 must be > 0"),
+        ({"T": np.eye(4), "restarts": "x"}, "restarts = 'x' must be a whole number, not a str"),
+        ({"T": np.eye(4), "max_iterations": 2.5}, "max_iterations = 2.5 must be a whole number"),
+        ({"T": np.eye(4), "seed": True}, "seed = True must be a whole number, not a boolean"),
+    ],
+)
 def test_bad_input(arm, kwargs, message):
     with pytest.raises(webviz.InvalidInputError, match=message):
         webviz.ik_numeric(arm, **kwargs)

@@ -25,12 +25,33 @@ CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "scurve", "splin
 CASES_PER_GROUP = int(os.environ.get("WEBVIZ_CASES", "4800"))  # x 7 x 3 = 100,800
 DENSE_CASES = 200  # per group, output grid of 200 samples (a dense grid of 2000)
 
-CONTINUITY = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "scurve": 2,
-              "spline": 2}
-REST_ORDERS = {"linear": 0, "cubic": 1, "quintic": 2, "septic": 3, "trapezoid": 1, "scurve": 2,
-               "spline": 1}
-LIMITED = {"linear": (1,), "trapezoid": (1, 2), "scurve": (1, 2, 3), "cubic": (1, 2, 3),
-           "quintic": (1, 2, 3), "septic": (1, 2, 3), "spline": (1, 2, 3)}
+CONTINUITY = {
+    "linear": 0,
+    "cubic": 1,
+    "quintic": 2,
+    "septic": 3,
+    "trapezoid": 1,
+    "scurve": 2,
+    "spline": 2,
+}
+REST_ORDERS = {
+    "linear": 0,
+    "cubic": 1,
+    "quintic": 2,
+    "septic": 3,
+    "trapezoid": 1,
+    "scurve": 2,
+    "spline": 1,
+}
+LIMITED = {
+    "linear": (1,),
+    "trapezoid": (1, 2),
+    "scurve": (1, 2, 3),
+    "cubic": (1, 2, 3),
+    "quintic": (1, 2, 3),
+    "septic": (1, 2, 3),
+    "spline": (1, 2, 3),
+}
 
 
 def random_case(rng, method, D):
@@ -45,14 +66,19 @@ def random_case(rng, method, D):
     for k in range(1, K):  # never a zero-length segment
         if np.all(W[k] == W[k - 1]):
             W[k, 0] += scale * 0.5
-    limits = Limits(vel=tuple(rng.uniform(0.3, 6.0, D)), acc=tuple(rng.uniform(0.5, 30.0, D)),
-                    jerk=tuple(rng.uniform(5.0, 500.0, D)))
+    limits = Limits(
+        vel=tuple(rng.uniform(0.3, 6.0, D)),
+        acc=tuple(rng.uniform(0.5, 30.0, D)),
+        jerk=tuple(rng.uniform(5.0, 500.0, D)),
+    )
     resolved = limits.resolve(D, {})
     via = law.vias[int(rng.integers(len(law.vias)))]
     options = {}
     if method == "spline":
-        options = {"bc": "clamped" if rng.random() < 0.7 else "natural",
-                   "knots": "chord" if rng.random() < 0.7 else "uniform"}
+        options = {
+            "bc": "clamped" if rng.random() < 0.7 else "natural",
+            "knots": "chord" if rng.random() < 0.7 else "uniform",
+        }
     duration = None
     if rng.random() < 0.35:
         fastest, _, _ = law.build(LawInput(W, None, resolved, via, {}, options))

@@ -16,8 +16,9 @@ logging.getLogger("toppra").setLevel(logging.ERROR)
 def build(W, v, a, **options):
     W = np.asarray(W, float)
     lim = Limits(v, a, 1e9).resolve(W.shape[1], {})
-    return LAWS["optimal"].build(LawInput(W, options.pop("duration", None), lim, "pass", {},
-                                          options)) + (lim,)
+    return LAWS["optimal"].build(
+        LawInput(W, options.pop("duration", None), lim, "pass", {}, options)
+    ) + (lim,)
 
 
 def toppra_duration(W, v, a, grid=400):
@@ -26,10 +27,13 @@ def toppra_duration(W, v, a, grid=400):
 
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(W, axis=0), axis=1))])
     path = toppra.SplineInterpolator(s, W, bc_type="clamped")  # the same curve as ours
-    cons = [constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
-            constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1))]
-    inst = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, s[-1], grid + 1),
-                       parametrizer="ParametrizeConstAccel")
+    cons = [
+        constraint.JointVelocityConstraint(np.stack([-v, v], axis=1)),
+        constraint.JointAccelerationConstraint(np.stack([-a, a], axis=1)),
+    ]
+    inst = algo.TOPPRA(
+        cons, path, gridpoints=np.linspace(0, s[-1], grid + 1), parametrizer="ParametrizeConstAccel"
+    )
     return inst.compute_trajectory().duration
 
 
@@ -94,8 +98,11 @@ def test_cusp_grid_and_duration_errors():
         build([[0.0, 0.0], [1.0, 1.0]], 1.0, 1.0, grid=5)
     with pytest.raises(webviz.InvalidInputError, match="grid = 100.5"):
         build([[0.0, 0.0], [1.0, 1.0]], 1.0, 1.0, grid=100.5)
-    with pytest.raises(webviz.InvalidInputError, match=r"grid = 10000000 is too many \(at "
-                       r"most 100,000\)"):
+    with pytest.raises(
+        webviz.InvalidInputError,
+        match=r"grid = 10000000 is too many \(at "
+        r"most 100,000\)",
+    ):
         build([[0.0, 0.0], [1.0, 1.0]], 1.0, 1.0, grid=10**7)
     fastest, _, _, _ = build([[0.0, 0.0], [1.0, 1.0]], 1.0, 1.0)
     with pytest.raises(webviz.InfeasibleError, match="too short for optimal"):
@@ -120,9 +127,12 @@ def test_plan_joint_and_task_space():
         m = webviz.metrics(traj)
         assert not [v for v in m.violations if not v.impulsive and v.quantity != "jerk"]
         assert traj.limiting and traj.limiting[0][3] in traj.axis_names
-        spline = webviz.plan("spline", W, space=space,
-                             limits=webviz.Limits(jerk=1e9) if space == "task" else
-                             webviz.Limits(jerk=1e9))
+        spline = webviz.plan(
+            "spline",
+            W,
+            space=space,
+            limits=webviz.Limits(jerk=1e9) if space == "task" else webviz.Limits(jerk=1e9),
+        )
         assert traj.duration <= spline.duration
     with pytest.raises(webviz.InvalidInputError, match="not offered by optimal"):
         webviz.plan("optimal", W, via="stop")

@@ -9,21 +9,44 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-CORE = ["webviz", "webviz.arm", "webviz.kinematics", "webviz.errors", "webviz.bench",
-        "webviz.planning", "webviz.laws", "webviz.metrics", "webviz.files", "webviz.jets",
-        "webviz.ppoly", "webviz.trajectory", "webviz.limits"]
+CORE = [
+    "webviz",
+    "webviz.arm",
+    "webviz.kinematics",
+    "webviz.errors",
+    "webviz.chain",
+    "webviz.numeric_ik",
+    "webviz.arm5",
+    "webviz.follow",
+    "webviz.robot",
+    "webviz.robots",
+    "webviz.meshes",
+    "webviz.check",
+    "webviz.bench",  # (not core, but only its app section imports the UI, when it runs)
+    "webviz.planning",
+    "webviz.laws",
+    "webviz.metrics",
+    "webviz.files",
+    "webviz.jets",
+    "webviz.ppoly",
+    "webviz.trajectory",
+    "webviz.limits",
+]
 
 
 def run(*args, **kwargs):
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=ROOT,
-                          **kwargs)
+    return subprocess.run(
+        [sys.executable, *args], capture_output=True, text=True, cwd=ROOT, **kwargs
+    )
 
 
 def test_core_imports_without_viser():
-    code = ("import sys; sys.modules['viser'] = None\n"  # any 'import viser' now fails
-            f"import {', '.join(CORE)}\n"
-            "import webviz; arm = webviz.load_arm(); webviz.fk(arm, [0] * 5)\n"
-            "assert 'viser' not in [m.split('.')[0] for m in sys.modules if sys.modules[m]]")
+    code = (
+        "import sys; sys.modules['viser'] = None\n"  # any 'import viser' now fails
+        f"import {', '.join(CORE)}\n"
+        "import webviz; arm = webviz.load_arm(); webviz.fk(arm, [0] * 5)\n"
+        "assert 'viser' not in [m.split('.')[0] for m in sys.modules if sys.modules[m]]"
+    )
     out = run("-c", code)
     assert out.returncode == 0, out.stderr
 
@@ -54,9 +77,14 @@ def test_ruff_is_clean():
     ruff = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
     if not Path(ruff).exists():
         pytest.skip("ruff is not installed (it is in the test extra)")
-    out = subprocess.run([ruff, "check", "webviz", "tests"], capture_output=True, text=True,
-                         cwd=ROOT)
+    out = subprocess.run(
+        [ruff, "check", "webviz", "tests"], capture_output=True, text=True, cwd=ROOT
+    )
     assert out.returncode == 0, out.stdout + out.stderr
+    out = subprocess.run(
+        [ruff, "format", "--check", "webviz", "tests"], capture_output=True, text=True, cwd=ROOT
+    )
+    assert out.returncode == 0, "run: ruff format webviz tests\n" + out.stdout + out.stderr
 
 
 def test_bench_quick_runs_every_section_and_writes_a_chart(tmp_path):
@@ -74,7 +102,8 @@ def test_bench_quick_runs_every_section_and_writes_a_chart(tmp_path):
     methods = {k.split()[0] for k in result["sections"]["methods"]["cases"]}
     verdict = result["sections"]["verdict"]["verdict"]
     assert {(r["method"], r["space"]) for r in verdict} == {
-        (m, s) for m in webviz.METHODS for s in ("joint", "task")}
+        (m, s) for m in webviz.METHODS for s in ("joint", "task")
+    }
     assert all(r["plan"] > 0 and r["sampled"] > 0 for r in verdict)
 
     assert methods == set(webviz.METHODS)

@@ -20,16 +20,21 @@ QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
 
 def test_methods_and_unknown_names():
     assert set(CLASSIC) <= set(webviz.METHODS)
-    with pytest.raises(webviz.InvalidInputError, match="unknown method 'quintc'; choose one "
-                       "of: linear, cubic, quintic"):
+    with pytest.raises(
+        webviz.InvalidInputError,
+        match="unknown method 'quintc'; choose one of: linear, cubic, quintic",
+    ):
         webviz.plan("quintc", [QA, QB])
 
 
-@pytest.mark.parametrize("method, v, a, j, isj", [
-    ("cubic", 1.5, 6.0, 12.0, 144.0),
-    ("quintic", 1.875, 5.773503, 60.0, 720.0),
-    ("septic", 2.1875, 7.513188, 52.5, 1120.0),
-])
+@pytest.mark.parametrize(
+    "method, v, a, j, isj",
+    [
+        ("cubic", 1.5, 6.0, 12.0, 144.0),
+        ("quintic", 1.875, 5.773503, 60.0, 720.0),
+        ("septic", 2.1875, 7.513188, 52.5, 1120.0),
+    ],
+)
 def test_polynomial_golden_peaks(method, v, a, j, isj):
     D, T = 0.8, 1.7
     q0 = np.array([0.1, 0.2, -0.3, 0.4, 0.0])
@@ -45,11 +50,14 @@ def test_polynomial_golden_peaks(method, v, a, j, isj):
     assert simpson(traj.jerk[:, 0] ** 2, x=traj.t) == pytest.approx(isj * D**2 / T**5, rel=1e-6)
 
 
-@pytest.mark.parametrize("D, v, a, expected", [
-    (2.0, 1.0, 1.0, 2.0 / 1.0 + 1.0 / 1.0),  # cruise reached: D/v + v/a
-    (0.5, 1.0, 1.0, 2 * math.sqrt(0.5)),  # triangle: 2 sqrt(D/a)
-    (1.0, 1.0, 1.0, 2.0),  # exactly at the switch: both formulas
-])
+@pytest.mark.parametrize(
+    "D, v, a, expected",
+    [
+        (2.0, 1.0, 1.0, 2.0 / 1.0 + 1.0 / 1.0),  # cruise reached: D/v + v/a
+        (0.5, 1.0, 1.0, 2 * math.sqrt(0.5)),  # triangle: 2 sqrt(D/a)
+        (1.0, 1.0, 1.0, 2.0),  # exactly at the switch: both formulas
+    ],
+)
 def test_trapezoid_golden_durations(D, v, a, expected):
     q0 = np.zeros(5)
     traj = webviz.plan("trapezoid", [q0, q0 + [0, 0, D, 0, 0]], limits=webviz.Limits(v, a))
@@ -74,8 +82,9 @@ def test_as_fast_as_the_limits_allow(method):
 
 @pytest.mark.parametrize("method", CLASSIC)
 def test_a_given_duration_is_honoured_exactly(method):
-    traj = webviz.plan(method, [QA, QB, QA + 0.1], duration=2.345, samples=77,
-                       on_violation="report")
+    traj = webviz.plan(
+        method, [QA, QB, QA + 0.1], duration=2.345, samples=77, on_violation="report"
+    )
     assert traj.duration == 2.345 and traj.t[-1] == 2.345 and traj.t[0] == 0.0
     assert len(traj.t) == 77 and np.all(np.diff(traj.t) > 0)
     assert np.abs(traj.pos[-1] - (QA + 0.1)).max() < 1e-12
@@ -88,8 +97,11 @@ def test_trapezoid_too_short_names_the_minimum():
 
 
 def test_polynomials_keep_a_short_duration_and_metrics_flag_it():
-    with pytest.raises(webviz.LimitError, match=r"exceeds its limit .* \(\d+ violations in "
-                       "all; on_violation='report' returns the trajectory with them\\)"):
+    with pytest.raises(
+        webviz.LimitError,
+        match=r"exceeds its limit .* \(\d+ violations in "
+        "all; on_violation='report' returns the trajectory with them\\)",
+    ):
         webviz.plan("quintic", [QA, QB], duration=0.2)
     traj = webviz.plan("quintic", [QA, QB], duration=0.2, on_violation="report")
     assert traj.duration == 0.2
@@ -116,8 +128,7 @@ def test_boundary_velocities_can_be_given():
     np.testing.assert_allclose(traj.acc[-1], 0.3, atol=1e-9)
     fast = webviz.plan("quintic", [QA, QB], v0=v0)
     assert webviz.metrics(fast).percent["vel"].max() <= 100 + 1e-6
-    with pytest.raises(webviz.InvalidInputError, match="a0 is not a boundary condition of "
-                       "cubic"):
+    with pytest.raises(webviz.InvalidInputError, match="a0 is not a boundary condition of cubic"):
         webviz.plan("cubic", [QA, QB], a0=1.0)
 
 
@@ -150,9 +161,12 @@ def test_task_space_joints_follow_the_tool_exactly(method):
 def test_task_space_path_through_the_base_axis_is_refused_with_its_time():
     W = [[0.25, 0.0, 0.15], [-0.25, 0.0, 0.15]]  # the straight line crosses the base axis
     for samples in (2, 101, 20001):
-        with pytest.raises(webviz.SingularityError, match=r"the tool crosses the base axis at "
-                           r"t = 0.9375 s, \(0, 0, 0.15\) m: base_yaw would need unbounded "
-                           "speed"):
+        with pytest.raises(
+            webviz.SingularityError,
+            match=r"the tool crosses the base axis at "
+            r"t = 0.9375 s, \(0, 0, 0.15\) m: base_yaw would need unbounded "
+            "speed",
+        ):
             webviz.plan("quintic", W, space="task", pitch=0.0, samples=samples)
 
 
@@ -175,8 +189,11 @@ def test_joint_space_from_positions_picks_the_nearest_branch():
 def test_the_seeds_waypoint_file_loads_and_its_fourth_point_is_named():
     W, kind = webviz.read_waypoints(SEED)
     assert kind == "position" and W.shape == (4, 3)
-    with pytest.raises(webviz.UnreachableError, match=r"waypoints\[3\] = \(0.05, -0.25, 0.45\) "
-                       r"m is out of reach: 0.390 m from the shoulder"):
+    with pytest.raises(
+        webviz.UnreachableError,
+        match=r"waypoints\[3\] = \(0.05, -0.25, 0.45\) "
+        r"m is out of reach: 0.390 m from the shoulder",
+    ):
         webviz.plan("quintic", W)
     assert webviz.plan("quintic", W[:3], space="task").duration > 0
 
@@ -201,49 +218,69 @@ def test_nasty_cases(case, method):
     assert not webviz.metrics(traj).violations  # plan() would have raised
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({"waypoints": [[0.0] * 5]}, "need at least 2 waypoints, got 1"),
-    ({"waypoints": [0.0] * 5}, r"waypoints must be a \(K, D\) array"),
-    ({"waypoints": [[0.0] * 4] * 2}, "waypoints have 4 columns: give 3"),
-    ({"waypoints": [[0.0] * 5, [0.1, 0, np.nan, 0, 0]]}, r"waypoints\[1, 2\] = nan"),
-    ({"waypoints": [[0.0] * 5, [0, -2.0, 0, 0, 0]]}, r"waypoints\[1, 1\] = -2 rad is outside "
-                                                      "shoulder's limits"),
-    ({"samples": 1}, "samples = 1 must be >= 2"),
-    ({"samples": 2.5}, "samples = 2.5 must be a whole number"),
-    ({"samples": 10**8}, "samples = 100000000 is too many"),
-    ({"samples": "200"}, "samples = '200' must be a whole number, not a str"),
-    ({"samples": True}, "samples = True must be a whole number, not a boolean"),
-    ({"duration": "2"}, "duration = '2' must be a number of seconds, not a str"),
-    ({"duration": 1e-300}, r"duration = 1e-300 s is outside the supported range \[1e-06, "
-                           r"1e\+06\] s"),
-    ({"duration": 1e300}, "is outside the supported range"),
-    ({"duration": 0}, r"duration = 0.0 must be > 0"),
-    ({"duration": -1}, r"duration = -1.0 must be > 0"),
-    ({"duration": float("nan")}, r"duration = nan must be finite"),
-    ({"limits": webviz.Limits(vel=(1, 1, -1.0, 1, 1))}, r"vmax\[2\] = -1.0 must be > 0"),
-    ({"limits": webviz.Limits(acc=0)}, r"amax\[0\] = 0.0 must be > 0"),
-    ({"limits": webviz.Limits(jerk=(1, 2))}, "jmax must be one number or 5"),
-    ({"limits": {"speed": 1}}, "limits has unknown key"),
-    ({"space": "cartesian"}, "space = 'cartesian' must be 'joint' or 'task'"),
-    ({"via": "fly"}, "via = 'fly' must be 'stop' or 'pass'"),
-    ({"kind": "position"}, "position waypoints need 3 columns, got 5"),
-    ({"pitch": np.inf}, "pitch = inf must be finite"),
-    ({"pitch": [0.1, 0.2]}, r"pitch = \[0.1, 0.2\] must be a number of radians, not a list"),
-    ({"arm": "arm5"}, "arm must be a webviz.Arm .* got str 'arm5'"),
-    ({"grid": 100}, r"grid is not an option of quintic \(it takes: none\); grid belongs to "
-                    "optimal"),
-    ({"gird": 100}, "plan\\(\\) has no argument 'gird'"),
-    ({"waypoints": [[0.0] * 5, [0.1, True, 0, 0, 0]]}, r"waypoints\[1, 1\] = True must be a "
-                                                       "number, not a boolean"),
-    ({"waypoints": [[0.0] * 5, [0.1, 0, 1e-13, 0, 0], [0.1, 0, 0, 0, 0]]},
-     r"waypoints\[2\] is 1e-13 rad from waypoints\[1\], closer than 1e-09 rad"),
-    ({"limits": webviz.Limits(vel=1e-300)}, r"vmax\[0\] = 1e-300 is outside the supported "
-                                            r"range \[1e-06, 1e\+09\]"),
-    ({"limits": webviz.Limits(jerk=1e300)}, "jmax.* is outside the supported range"),
-    ({"limits": webviz.Limits(acc="2")}, "amax must be an array of numbers, got '2'"),
-    ({"joint_limits": webviz.Limits(acc=-1.0)}, r"joint amax\[0\] = -1.0 must be > 0"),
-    ({"on_violation": "warn"}, "on_violation = 'warn' must be 'raise' or 'report'"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"waypoints": [[0.0] * 5]}, "need at least 2 waypoints, got 1"),
+        ({"waypoints": [0.0] * 5}, r"waypoints must be a \(K, D\) array"),
+        ({"waypoints": [[0.0] * 4] * 2}, "waypoints have 4 columns: give 3"),
+        ({"waypoints": [[0.0] * 5, [0.1, 0, np.nan, 0, 0]]}, r"waypoints\[1, 2\] = nan"),
+        (
+            {"waypoints": [[0.0] * 5, [0, -2.0, 0, 0, 0]]},
+            r"waypoints\[1, 1\] = -2 rad is outside "
+            "shoulder's limits",
+        ),
+        ({"samples": 1}, "samples = 1 must be >= 2"),
+        ({"samples": 2.5}, "samples = 2.5 must be a whole number"),
+        ({"samples": 10**8}, "samples = 100000000 is too many"),
+        ({"samples": "200"}, "samples = '200' must be a whole number, not a str"),
+        ({"samples": True}, "samples = True must be a whole number, not a boolean"),
+        ({"duration": "2"}, "duration = '2' must be a number of seconds, not a str"),
+        (
+            {"duration": 1e-300},
+            r"duration = 1e-300 s is outside the supported range \[1e-06, "
+            r"1e\+06\] s",
+        ),
+        ({"duration": 1e300}, "is outside the supported range"),
+        ({"duration": 0}, r"duration = 0.0 must be > 0"),
+        ({"duration": -1}, r"duration = -1.0 must be > 0"),
+        ({"duration": float("nan")}, r"duration = nan must be finite"),
+        ({"limits": webviz.Limits(vel=(1, 1, -1.0, 1, 1))}, r"vmax\[2\] = -1.0 must be > 0"),
+        ({"limits": webviz.Limits(acc=0)}, r"amax\[0\] = 0.0 must be > 0"),
+        ({"limits": webviz.Limits(jerk=(1, 2))}, "jmax must be one number or 5"),
+        ({"limits": {"speed": 1}}, "limits has unknown key"),
+        ({"space": "cartesian"}, "space = 'cartesian' must be 'joint' or 'task'"),
+        ({"via": "fly"}, "via = 'fly' must be 'stop' or 'pass'"),
+        ({"kind": "position"}, "position waypoints need 3 columns, got 5"),
+        ({"pitch": np.inf}, "pitch = inf must be finite"),
+        ({"pitch": [0.1, 0.2]}, r"pitch = \[0.1, 0.2\] must be a number of radians, not a list"),
+        ({"arm": "arm5"}, "arm must be a webviz.Arm .* got str 'arm5'"),
+        (
+            {"grid": 100},
+            r"grid is not an option of quintic \(it takes: none\); grid belongs to "
+            "optimal",
+        ),
+        ({"gird": 100}, "plan\\(\\) has no argument 'gird'"),
+        (
+            {"waypoints": [[0.0] * 5, [0.1, True, 0, 0, 0]]},
+            r"waypoints\[1, 1\] = True must be a "
+            "number, not a boolean",
+        ),
+        (
+            {"waypoints": [[0.0] * 5, [0.1, 0, 1e-13, 0, 0], [0.1, 0, 0, 0, 0]]},
+            r"waypoints\[2\] is 1e-13 rad from waypoints\[1\], closer than 1e-09 rad",
+        ),
+        (
+            {"limits": webviz.Limits(vel=1e-300)},
+            r"vmax\[0\] = 1e-300 is outside the supported "
+            r"range \[1e-06, 1e\+09\]",
+        ),
+        ({"limits": webviz.Limits(jerk=1e300)}, "jmax.* is outside the supported range"),
+        ({"limits": webviz.Limits(acc="2")}, "amax must be an array of numbers, got '2'"),
+        ({"joint_limits": webviz.Limits(acc=-1.0)}, r"joint amax\[0\] = -1.0 must be > 0"),
+        ({"on_violation": "warn"}, "on_violation = 'warn' must be 'raise' or 'report'"),
+    ],
+)
 def test_bad_input_is_named(kwargs, message):
     args = {"waypoints": [QA, QB], **kwargs}
     with pytest.raises(webviz.InvalidInputError, match=message):

@@ -15,16 +15,22 @@ QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
 @pytest.mark.parametrize("method, golden", [("cubic", 144), ("quintic", 720), ("septic", 1120)])
 def test_integrated_squared_jerk_golden_values(method, golden):
     for D, T in ((0.8, 1.7), (2.0, 0.5), (1e-3, 3.0)):
-        traj = webviz.plan(method, [[0.0] * 5, [D, 0, 0, 0, 0]], duration=T, samples=20,
-                           on_violation="report")  # some of these break the default limits
+        traj = webviz.plan(
+            method, [[0.0] * 5, [D, 0, 0, 0, 0]], duration=T, samples=20, on_violation="report"
+        )  # some of these break the default limits
         assert webviz.quality(traj).isj == pytest.approx(golden * D**2 / T**5, rel=1e-9)
 
 
 def test_quintic_has_the_least_squared_jerk_of_all_rest_to_rest_laws():
     D, T = 1.2, 2.0
-    isj = {m: webviz.quality(webviz.plan(m, [[0.0] * 5, [D, 0, 0, 0, 0]], duration=T,
-                                         samples=20, on_violation="report")).isj
-           for m in ("quintic", "septic", "scurve")}
+    isj = {
+        m: webviz.quality(
+            webviz.plan(
+                m, [[0.0] * 5, [D, 0, 0, 0, 0]], duration=T, samples=20, on_violation="report"
+            )
+        ).isj
+        for m in ("quintic", "septic", "scurve")
+    }
     assert isj["quintic"] == pytest.approx(720 * D**2 / T**5)
     assert all(isj["quintic"] < v for k, v in isj.items() if k != "quintic")
 
@@ -48,8 +54,14 @@ def test_ldlj_and_sparc_do_not_depend_on_amplitude_or_duration(method):
 
     def measure(k, s):  # the robot's own limits scale too, so that only the law decides
         lim = webviz.Limits(vel=k * v / s, acc=k * a / s**2, jerk=k * j / s**3)
-        traj = webviz.plan(method, W * k, limits=lim, joint_limits=webviz.Limits(vel=1e3),
-                           arm=free_arm(), on_violation="report")
+        traj = webviz.plan(
+            method,
+            W * k,
+            limits=lim,
+            joint_limits=webviz.Limits(vel=1e3),
+            arm=free_arm(),
+            on_violation="report",
+        )
         return webviz.quality(traj), traj.duration
 
     q0, T0 = measure(1.0, 1.0)

@@ -12,8 +12,13 @@ import webviz
 from webviz import chain
 
 DATA = Path(__file__).parent / "data"
-ROBOTS = ["panda", "ur5", "so100", str(DATA / "arm6_continuous.urdf"),
-          str(DATA / "scara4_prismatic.urdf")]
+ROBOTS = [
+    "panda",
+    "ur5",
+    "so100",
+    str(DATA / "arm6_continuous.urdf"),
+    str(DATA / "scara4_prismatic.urdf"),
+]
 IDS = ["panda", "ur5", "so100", "continuous", "prismatic"]
 
 
@@ -50,7 +55,7 @@ class Oracle:
         cfg = self.base.copy()
         for j, v in zip(self.slots, q):
             if j.nq == 2:
-                cfg[j.idx_q:j.idx_q + 2] = (math.cos(v), math.sin(v))
+                cfg[j.idx_q : j.idx_q + 2] = (math.cos(v), math.sin(v))
             else:
                 cfg[j.idx_q] = v
         return cfg
@@ -64,8 +69,9 @@ class Oracle:
         cfg = self.config(q)
         pin.computeJointJacobians(self.model, self.data, cfg)
         pin.framesForwardKinematics(self.model, self.data, cfg)
-        Jf = pin.getFrameJacobian(self.model, self.data, self.frame,
-                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        Jf = pin.getFrameJacobian(
+            self.model, self.data, self.frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
         return np.stack([Jf[:, j.idx_v] for j in self.slots], axis=1)
 
 
@@ -87,8 +93,14 @@ def test_the_robots_load_with_their_chains():
 
 def test_continuous_and_prismatic_joints():
     arm = webviz.load_arm(DATA / "arm6_continuous.urdf")
-    assert arm.kinds == ("continuous", "revolute", "revolute", "continuous", "revolute",
-                         "continuous")
+    assert arm.kinds == (
+        "continuous",
+        "revolute",
+        "revolute",
+        "continuous",
+        "revolute",
+        "continuous",
+    )
     assert np.isinf(arm.limits[[0, 3, 5]]).all() and np.isfinite(arm.limits[[1, 2, 4]]).all()
     assert arm.vel_limits[3] == webviz.arm.DEFAULT_SPEED  # no <limit>: the default
     assert arm.tool_link == "tool0"  # the tool frame, not the gripper's finger
@@ -145,8 +157,7 @@ def test_link_frames_and_heights_follow_the_chain(robot, rng):
             np.testing.assert_allclose(oracle.data.oMf[fid].homogeneous, Ti, atol=1e-10)
     names = [n for n, _, _ in chain.moving_frames(robot)]
     z = chain.frame_heights(robot, q)
-    np.testing.assert_allclose(z, np.stack([frames[n][:, 2, 3] for n in names], axis=1),
-                               atol=1e-14)
+    np.testing.assert_allclose(z, np.stack([frames[n][:, 2, 3] for n in names], axis=1), atol=1e-14)
 
 
 def test_fk_jets_are_the_derivatives_of_fk(robot, rng):
@@ -210,8 +221,9 @@ def test_redundant_arm_takes_the_configuration_nearest_the_reference(rng):
         assert r.converged
         assert np.linalg.norm(r.q - ref) <= np.linalg.norm(q - ref) + 1e-9
         # stationary: q - ref has no part along the self-motion (unless a limit holds it)
-        if np.all(np.abs(r.q - panda.limits[:, 0]) > 1e-6) and \
-                np.all(np.abs(r.q - panda.limits[:, 1]) > 1e-6):
+        if np.all(np.abs(r.q - panda.limits[:, 0]) > 1e-6) and np.all(
+            np.abs(r.q - panda.limits[:, 1]) > 1e-6
+        ):
             _, _, Vt = np.linalg.svd(webviz.jacobian(panda, r.q))
             assert abs(Vt[6] @ (r.q - ref)) <= 1e-6
 
@@ -221,28 +233,44 @@ def test_analytic_ik_is_the_seed_familys_only():
         webviz.ik(webviz.load_arm("ur5"), np.eye(4))
 
 
-@pytest.mark.parametrize("urdf, message", [
-    ("<robot name='r'><link name='a'/><link name='b'/>"
-     "<joint name='free' type='floating'><parent link='a'/><child link='b'/></joint></robot>",
-     "joint 'free' is floating"),
-    ("<robot name='r'><link name='a'/><link name='b'/>"
-     "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
-     "</joint></robot>", "joint 'j' has no position limits"),
-    ("<robot name='r'><link name='a'/><link name='b'/>"
-     "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
-     "<limit lower='1' upper='-1' effort='1' velocity='1'/></joint></robot>",
-     r"joint 'j' limits \[1.0, -1.0\] must have lower < upper"),
-    ("<robot name='r'><link name='a'/><link name='b'/>"
-     "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 0'/>"
-     "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
-     "joint 'j' has a zero axis"),
-    ("<robot name='r'><link name='a'/><link name='b'/><link name='c'/></robot>",
-     "expected one root link, found 3"),
-    ("<robot name='r'><link name='a'/><link name='b'/>"
-     "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
-     "<limit lower='-1' upper='1' effort='1' velocity='-2'/></joint></robot>",
-     "joint 'j' velocity limit -2.0 must be > 0"),
-])
+@pytest.mark.parametrize(
+    "urdf, message",
+    [
+        (
+            "<robot name='r'><link name='a'/><link name='b'/><joint name='free' "
+            "type='floating'><parent link='a'/><child link='b'/></joint></robot>",
+            "joint 'free' is floating",
+        ),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+            "</joint></robot>",
+            "joint 'j' has no position limits",
+        ),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+            "<limit lower='1' upper='-1' effort='1' velocity='1'/></joint></robot>",
+            r"joint 'j' limits \[1.0, -1.0\] must have lower < upper",
+        ),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 0'/>"
+            "<limit lower='-1' upper='1' effort='1' velocity='1'/></joint></robot>",
+            "joint 'j' has a zero axis",
+        ),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/><link name='c'/></robot>",
+            "expected one root link, found 3",
+        ),
+        (
+            "<robot name='r'><link name='a'/><link name='b'/>"
+            "<joint name='j' type='revolute'><parent link='a'/><child link='b'/><axis xyz='0 0 1'/>"
+            "<limit lower='-1' upper='1' effort='1' velocity='-2'/></joint></robot>",
+            "joint 'j' velocity limit -2.0 must be > 0",
+        ),
+    ],
+)
 def test_urdfs_that_are_not_a_chain_are_refused_naming_the_joint(tmp_path, urdf, message):
     path = tmp_path / "bad.urdf"
     path.write_text(urdf)
@@ -260,7 +288,9 @@ def test_a_tip_that_is_missing_or_behind_a_mimic_joint_is_named():
 
 
 def test_robot_names_resolve_offline_and_unknown_names_list_the_known():
-    for name in webviz.robots.names():
+    names = webviz.robots.names()
+    assert names[0] == "arm5" and webviz.load_arm("arm5").family is not None
+    for name in names[1:]:
         arm = webviz.load_arm(name)
         assert arm.urdf_path.is_file() and arm.dof >= 5
         assert "example-robot-data" in arm.packages

@@ -12,11 +12,13 @@ import webviz
 from webviz import chain
 
 DATA = Path(__file__).parent / "data"
-ROBOTS = {"panda": [0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7],
-          "ur5": [0.3, -1.2, 1.4, -1.5, -1.4, 0.2],
-          "so100": [0.2, 1.5, -1.5, 0.5, 0.3],
-          str(DATA / "arm6_continuous.urdf"): [0.2, 0.4, 0.8, 0.3, 1.2, 0.2],
-          str(DATA / "scara4_prismatic.urdf"): [0.3, 0.8, 0.1, 0.2]}
+ROBOTS = {
+    "panda": [0.1, -0.4, 0.2, -2.0, 0.1, 1.8, 0.7],
+    "ur5": [0.3, -1.2, 1.4, -1.5, -1.4, 0.2],
+    "so100": [0.2, 1.5, -1.5, 0.5, 0.3],
+    str(DATA / "arm6_continuous.urdf"): [0.2, 0.4, 0.8, 0.3, 1.2, 0.2],
+    str(DATA / "scara4_prismatic.urdf"): [0.3, 0.8, 0.1, 0.2],
+}
 IDS = ["panda", "ur5", "so100", "continuous", "prismatic"]
 
 
@@ -40,7 +42,7 @@ class PinFK:
         cfg = pin.neutral(self.model)
         for j, v in zip(self.slots, q):
             if j.nq == 2:
-                cfg[j.idx_q:j.idx_q + 2] = (math.cos(v), math.sin(v))
+                cfg[j.idx_q : j.idx_q + 2] = (math.cos(v), math.sin(v))
             else:
                 cfg[j.idx_q] = v
         pin.framesForwardKinematics(self.model, self.data, cfg)
@@ -56,13 +58,20 @@ def _motion(arm, home, rng, space):
     qs = np.clip(home + rng.normal(0.0, 1.0, (K, arm.dof)) * spread, lo, hi)
     W = webviz.fk(arm, qs)[:, :3, 3] if space == "task" and rng.random() < 0.6 else qs
     duration = None if rng.random() < 0.6 else float(rng.uniform(0.3, 2.0))
-    return W, dict(space=space, samples=int(rng.integers(2, 60)), duration=duration,
-                   on_violation="report", q_start=home)
+    return W, dict(
+        space=space,
+        samples=int(rng.integers(2, 60)),
+        duration=duration,
+        on_violation="report",
+        q_start=home,
+    )
 
 
 def _covered(traj, quantity, axis, when, step):
-    return any(v.quantity == quantity and v.axis == axis
-               and v.t0 - 2 * step <= when <= v.t1 + 2 * step for v in traj.verdict.violations)
+    return any(
+        v.quantity == quantity and v.axis == axis and v.t0 - 2 * step <= when <= v.t1 + 2 * step
+        for v in traj.verdict.violations
+    )
 
 
 @pytest.mark.parametrize("space", ["joint", "task"])
@@ -86,15 +95,20 @@ def test_every_method_on_every_robot_says_every_excess(robot, space):
             continue
         dense = webviz.plan(method, W, arm=arm, **{**kw, "samples": max(600, 20 * kw["samples"])})
         assert dense.duration == traj.duration
-        assert [v.describe() for v in dense.verdict.violations] == \
-            [v.describe() for v in traj.verdict.violations]
+        assert [v.describe() for v in dense.verdict.violations] == [
+            v.describe() for v in traj.verdict.violations
+        ]
         poses, heights = zip(*(fk(q) for q in dense.q))
         poses, heights = np.array(poses), np.array(heights)
         if space == "task":  # the joints hold the tool on the law's path
             np.testing.assert_allclose(poses[:, :3, 3], dense.pos, rtol=0, atol=1e-9)
             if W.shape[1] == 3 and arm.dof >= 6:  # and at its start orientation
-                np.testing.assert_allclose(poses[:, :3, :3], poses[:1, :3, :3].repeat(
-                    len(poses), axis=0), rtol=0, atol=1e-9)
+                np.testing.assert_allclose(
+                    poses[:, :3, :3],
+                    poses[:1, :3, :3].repeat(len(poses), axis=0),
+                    rtol=0,
+                    atol=1e-9,
+                )
         t, q = dense.t, dense.q
         step = dense.duration / (len(t) - 1)
         speed = np.diff(q, axis=0) / np.diff(t)[:, None]  # mean values: never above the peak
@@ -134,8 +148,7 @@ def test_a_redundant_arm_holds_its_self_motion():
     arm = webviz.load_arm("panda")
     home = np.array(ROBOTS["panda"])
     p0 = webviz.fk(arm, home)[:3, 3]
-    traj = webviz.plan("quintic", [p0, p0 + [0.1, 0.1, -0.05]], arm=arm, space="task",
-                       q_start=home)
+    traj = webviz.plan("quintic", [p0, p0 + [0.1, 0.1, -0.05]], arm=arm, space="task", q_start=home)
     _, _, Vt = np.linalg.svd(webviz.jacobian(arm, home))
     drift = (traj.q - home) @ Vt[6]  # along the start's self-motion
     assert np.abs(drift).max() <= 1e-9
@@ -145,8 +158,9 @@ def test_a_redundant_arm_holds_its_self_motion():
 def test_joint_waypoints_in_task_space_pass_through_their_poses():
     arm = webviz.load_arm("ur5")
     home = np.array(ROBOTS["ur5"])
-    qs = np.array([home, home + [0.2, -0.1, 0.15, 0.1, -0.2, 0.3], home + [0.3, 0.1, -0.1,
-                                                                           0.2, 0.1, -0.2]])
+    qs = np.array(
+        [home, home + [0.2, -0.1, 0.15, 0.1, -0.2, 0.3], home + [0.3, 0.1, -0.1, 0.2, 0.1, -0.2]]
+    )
     traj = webviz.plan("quintic", qs, arm=arm, space="task", samples=2001)
     at = traj.at(traj.waypoint_times, (0,))[0]  # the tool position law at the waypoints
     T = webviz.fk(arm, qs)
@@ -166,15 +180,22 @@ def test_a_5dof_arm_keeps_the_orientation_it_can_along_the_path():
     arm = webviz.load_arm("so100")
     home = np.array(ROBOTS["so100"])
     T0 = webviz.fk(arm, home)
-    traj = webviz.plan("quintic", [T0[:3, 3], T0[:3, 3] + [0.02, 0.03, -0.02]], arm=arm,
-                       space="task", q_start=home, samples=300)
+    traj = webviz.plan(
+        "quintic",
+        [T0[:3, 3], T0[:3, 3] + [0.02, 0.03, -0.02]],
+        arm=arm,
+        space="task",
+        q_start=home,
+        samples=300,
+    )
     from webviz.follow import Follower, Target
 
     S0 = Follower(arm, Target.held(traj.law, T0[:3, :3]), home).S0  # the held directions
     R = webviz.fk(arm, traj.q)[:, :3, :3]
     E = np.swapaxes(T0[:3, :3], 0, 1) @ R
-    w = 0.5 * np.stack([E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0],
-                        E[:, 1, 0] - E[:, 0, 1]], axis=1)
+    w = 0.5 * np.stack(
+        [E[:, 2, 1] - E[:, 1, 2], E[:, 0, 2] - E[:, 2, 0], E[:, 1, 0] - E[:, 0, 1]], axis=1
+    )
     assert S0.shape == (3, 2)
     assert np.abs(w @ S0).max() <= 1e-9  # the two directions it controls are held
     assert np.abs(w).max() > 1e-4  # about the third it turns as it must
@@ -184,8 +205,11 @@ def test_a_task_path_out_of_reach_is_refused_with_time_and_place():
     arm = webviz.load_arm("ur5")
     home = np.array(ROBOTS["ur5"])
     p0 = webviz.fk(arm, home)[:3, 3]
-    with pytest.raises(webviz.UnreachableError, match=r"unreachable at t = [0-9.]+ s, tool at "
-                       r"\(.*\) m"):
+    with pytest.raises(
+        webviz.UnreachableError,
+        match=r"unreachable at t = [0-9.]+ s, tool at "
+        r"\(.*\) m",
+    ):
         webviz.plan("quintic", [p0, p0 + [1.5, 0.0, 0.0]], arm=arm, space="task", q_start=home)
 
 

@@ -36,8 +36,11 @@ def test_optimal_is_never_slower_on_a_finer_grid():
 
 
 def test_optimal_grid_is_bounded_before_memory_runs_out():
-    with pytest.raises(webviz.InvalidInputError, match=r"grid = 1000000 is too many \(at most "
-                       r"100,000\)"):
+    with pytest.raises(
+        webviz.InvalidInputError,
+        match=r"grid = 1000000 is too many \(at most "
+        r"100,000\)",
+    ):
         webviz.plan("optimal", T3, grid=10**6)
 
 
@@ -78,29 +81,42 @@ def test_extremes_give_a_named_error_or_a_finite_answer(field):
                 with warnings.catch_warnings():
                     warnings.simplefilter("error")
                     try:
-                        traj = webviz.plan(method, W, space=space, samples=30,
-                                           on_violation="report", **kw)
+                        traj = webviz.plan(
+                            method, W, space=space, samples=30, on_violation="report", **kw
+                        )
                     except (webviz.InvalidInputError, webviz.InfeasibleError) as exc:
                         text = str(exc)
                         if "supported range" in text:
                             outcomes.add("range")
                         continue
-                for a in (traj.t, traj.pos, traj.vel, traj.acc, traj.jerk, traj.q, traj.q_vel,
-                          traj.q_acc, traj.q_jerk):
+                for a in (
+                    traj.t,
+                    traj.pos,
+                    traj.vel,
+                    traj.acc,
+                    traj.jerk,
+                    traj.q,
+                    traj.q_vel,
+                    traj.q_acc,
+                    traj.q_jerk,
+                ):
                     assert np.isfinite(a).all(), (method, space, field, v)
                 assert 1e-6 <= traj.duration <= 1e6
                 outcomes.add("finite")
     assert outcomes == {"range", "finite"}
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--duration", "1e300"], r"duration = 1e\+300 s is outside the supported range"),
-    (["--duration", "1e-300"], "is outside the supported range"),
-    (["--vmax", "1e-300"], r"vmax\[0\] = 1e-300 is outside the supported range"),
-    (["--jmax", "1e300"], "is outside the supported range"),
-    (["--samples", "1000000000"], "samples = 1000000000 is too many"),
-    (["--method", "optimal", "--grid", "10000000"], "grid = 10000000 is too many"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--duration", "1e300"], r"duration = 1e\+300 s is outside the supported range"),
+        (["--duration", "1e-300"], "is outside the supported range"),
+        (["--vmax", "1e-300"], r"vmax\[0\] = 1e-300 is outside the supported range"),
+        (["--jmax", "1e300"], "is outside the supported range"),
+        (["--samples", "1000000000"], "samples = 1000000000 is too many"),
+        (["--method", "optimal", "--grid", "10000000"], "grid = 10000000 is too many"),
+    ],
+)
 def test_extremes_on_the_command_line(tmp_path, args, message):
     import re
 
@@ -108,8 +124,12 @@ def test_extremes_on_the_command_line(tmp_path, args, message):
     argv = ["plan", "--method", "quintic", "--waypoints", "w.yml", "--out", "t.csv", *args]
     if "--method" in args:
         argv = ["plan", "--waypoints", "w.yml", "--out", "t.csv", *args]
-    out = subprocess.run([sys.executable, "-W", "error", "-m", "webviz", *argv],
-                         capture_output=True, text=True, cwd=tmp_path)
+    out = subprocess.run(
+        [sys.executable, "-W", "error", "-m", "webviz", *argv],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
     assert out.returncode == 2 and "Traceback" not in out.stderr, out.stderr
     assert len(out.stderr.strip().splitlines()) == 1 and re.search(message, out.stderr)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["w.yml"]
@@ -118,27 +138,40 @@ def test_extremes_on_the_command_line(tmp_path, args, message):
 def test_near_duplicate_waypoints_are_refused_with_a_message():
     for W in ([[0.15, 0.15, 0.35], [0.15 + 1e-12, 0.15, 0.35], [0.16, 0.05, 0.25]],):
         for method in ("spline", "quintic", "optimal"):
-            with pytest.raises(webviz.InvalidInputError, match=r"waypoints\[1\] is 1e-12 m from "
-                               r"waypoints\[0\], closer than 1e-09 m: merge or remove"):
+            with pytest.raises(
+                webviz.InvalidInputError,
+                match=r"waypoints\[1\] is 1e-12 m from "
+                r"waypoints\[0\], closer than 1e-09 m: merge or remove",
+            ):
                 webviz.plan(method, W, space="task")
 
 
 def test_numbers_follow_one_rule():
-    for name, value in (("duration", "2"), ("samples", "200"), ("duration", True),
-                        ("samples", False), ("roll", "0.1"), ("pitch", np.array([0.1, 0.2]))):
+    for name, value in (
+        ("duration", "2"),
+        ("samples", "200"),
+        ("duration", True),
+        ("samples", False),
+        ("roll", "0.1"),
+        ("pitch", np.array([0.1, 0.2])),
+    ):
         with pytest.raises(webviz.InvalidInputError, match=f"{name} = .* must be a "):
             webviz.plan("quintic", T3, **{name: value})
     assert webviz.plan("quintic", T3, samples=200.0).samples == 200  # integral floats are fine
-    with pytest.raises(webviz.InvalidInputError, match=r"w.yml: waypoint 1 value 2 is True, "
-                       "not a number"):
+    with pytest.raises(
+        webviz.InvalidInputError,
+        match=r"w.yml: waypoint 1 value 2 is True, "
+        "not a number",
+    ):
         webviz.files.parse_waypoints("points: [[0.1, 0.1, 0.3], [0.2, 0.1, true]]", "w.yml")
 
 
 def test_options_a_method_does_not_use_are_refused_and_never_stored():
     with pytest.raises(webviz.InvalidInputError, match="bc is not an option of quintic"):
         webviz.plan("quintic", [QA, QB], bc="natural")
-    with pytest.raises(webviz.InvalidInputError, match="bc = 'periodic' must be 'clamped' or "
-                       "'natural'"):
+    with pytest.raises(
+        webviz.InvalidInputError, match="bc = 'periodic' must be 'clamped' or 'natural'"
+    ):
         webviz.plan("spline", [QA, QB], bc="periodic")
     quintic = webviz.files.sidecar(webviz.plan("quintic", [QA, QB]))
     assert set(quintic["options"]) == set() and "grid" not in quintic["plan_arguments"]
@@ -149,8 +182,10 @@ def test_options_a_method_does_not_use_are_refused_and_never_stored():
 def test_raw_exceptions_became_named_errors():
     arm = webviz.load_arm()
     T = webviz.fk(arm, np.zeros(5))
-    with pytest.raises(webviz.InfeasibleError, match="the Jacobian is singular at this "
-                       "configuration .* use damping > 0"):
+    with pytest.raises(
+        webviz.InfeasibleError,
+        match="the Jacobian is singular at this configuration .* use damping > 0",
+    ):
         webviz.resolved_rate(arm, np.zeros(5), [0.1, 0, 0], damping=0)
     with pytest.raises(webviz.InvalidInputError, match="restarts = 'x' must be a whole number"):
         webviz.ik_numeric(arm, T, restarts="x")

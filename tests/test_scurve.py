@@ -119,8 +119,11 @@ def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
     rng = np.random.default_rng(11)
     for _ in range(300):
         W = rng.uniform(-2, 2, (int(rng.integers(2, 5)), 5))
-        lim = webviz.Limits(vel=tuple(rng.uniform(0.5, 5, 5)), acc=tuple(rng.uniform(1, 20, 5)),
-                            jerk=float(rng.uniform(5, 500)))
+        lim = webviz.Limits(
+            vel=tuple(rng.uniform(0.5, 5, 5)),
+            acc=tuple(rng.uniform(1, 20, 5)),
+            jerk=float(rng.uniform(5, 500)),
+        )
         kw = dict(limits=lim, kind="joint", arm=free_arm(), samples=10, on_violation="report")
         s = webviz.plan("scurve", W, **kw)
         tr = webviz.plan("trapezoid", W, **kw)
@@ -128,8 +131,13 @@ def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
 
 
 def test_plan_api_cli_and_stop_only():
-    traj = webviz.plan("scurve", [[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]], space="task",
-                       samples=300, limits=webviz.Limits(0.3, 1.0, jerk=5.0))
+    traj = webviz.plan(
+        "scurve",
+        [[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]],
+        space="task",
+        samples=300,
+        limits=webviz.Limits(0.3, 1.0, jerk=5.0),
+    )
     m = webviz.metrics(traj)
     assert not m.violations and m.continuity >= 2
     assert math.isclose(max(m.percent["jerk"]), 100.0, rel_tol=1e-9)

@@ -27,17 +27,28 @@ def test_task_space_keeps_the_joints_speed_limit():
     assert peak.max() <= 2 * np.pi * (1 + 1e-9) and peak[0] >= 2 * np.pi * (1 - 2e-4)
     assert not webviz.metrics(traj).violations
     # at the duration the tool's own limits would allow, base_yaw runs far too fast: loudly
-    fast = webviz.plan("quintic", W, space="task", limits=webviz.Limits(jerk=1e9),
-                       joint_limits=webviz.Limits(vel=1e3))
-    with pytest.raises(webviz.LimitError, match=r"base_yaw velocity [0-9.]+ rad/s exceeds its "
-                       r"limit 6.283 rad/s \([0-9.]+ %\) from t = [0-9.]+ to [0-9.]+ s"):
+    fast = webviz.plan(
+        "quintic",
+        W,
+        space="task",
+        limits=webviz.Limits(jerk=1e9),
+        joint_limits=webviz.Limits(vel=1e3),
+    )
+    with pytest.raises(
+        webviz.LimitError,
+        match=r"base_yaw velocity [0-9.]+ rad/s exceeds its "
+        r"limit 6.283 rad/s \([0-9.]+ %\) from t = [0-9.]+ to [0-9.]+ s",
+    ):
         webviz.plan("quintic", W, space="task", duration=fast.duration)
 
 
 def test_pass_through_laws_keep_the_joint_range_or_say_so():
     W = [[0, 0, -2.8, 0, 0], [0, 0, 2.35, 0, 0], [0, 0, 2.28, 0, 0]]
-    with pytest.raises(webviz.LimitError, match=r"elbow position 2.854 rad is above its upper "
-                       r"limit 2.356 rad from t = [0-9.]+ to [0-9.]+ s"):
+    with pytest.raises(
+        webviz.LimitError,
+        match=r"elbow position 2.854 rad is above its upper "
+        r"limit 2.356 rad from t = [0-9.]+ to [0-9.]+ s",
+    ):
         webviz.plan("spline", W)
     traj = webviz.plan("spline", W, on_violation="report")
     (v,) = traj.verdict.violations
@@ -49,15 +60,22 @@ def test_pass_through_laws_keep_the_joint_range_or_say_so():
 
 def test_crossing_the_base_axis_is_named_at_every_sample_count():
     for samples in (2, 50, 101, 200, 201, 20001):
-        with pytest.raises(webviz.SingularityError, match=r"the tool crosses the base axis at "
-                           r"t = 0.75 s, \(0, 0, 0.2\) m: base_yaw would need unbounded speed"):
-            webviz.plan("quintic", [[0.2, 0.0, 0.2], [-0.2, 0.0, 0.2]], space="task",
-                        samples=samples)
+        with pytest.raises(
+            webviz.SingularityError,
+            match=r"the tool crosses the base axis at "
+            r"t = 0.75 s, \(0, 0, 0.2\) m: base_yaw would need unbounded speed",
+        ):
+            webviz.plan(
+                "quintic", [[0.2, 0.0, 0.2], [-0.2, 0.0, 0.2]], space="task", samples=samples
+            )
 
 
 def test_a_waypoint_on_the_base_axis_is_named():
-    with pytest.raises(webviz.SingularityError, match=r"the tool is on the base axis at "
-                       r"t = 0 s, \(0, 0, 0.4\) m: base_yaw is undefined there"):
+    with pytest.raises(
+        webviz.SingularityError,
+        match=r"the tool is on the base axis at "
+        r"t = 0 s, \(0, 0, 0.4\) m: base_yaw is undefined there",
+    ):
         webviz.plan("quintic", [[0.0, 0.0, 0.4], [0.2, 0.1, 0.3]], space="task")
 
 
@@ -94,14 +112,19 @@ def test_the_ground_is_checked_in_joint_space():
 
 def test_describe_names_quantity_axis_span_value_and_limit():
     v = Violation("vel", "base_yaw", 0, 0.5, 0.9, 0.75, 50.2, 6.283185307179586, "rad/s")
-    assert v.describe() == ("base_yaw velocity 50.2 rad/s exceeds its limit 6.283 rad/s "
-                            "(799.0 %) from t = 0.5 to 0.9 s, peak at t = 0.75 s")
+    assert v.describe() == (
+        "base_yaw velocity 50.2 rad/s exceeds its limit 6.283 rad/s "
+        "(799.0 %) from t = 0.5 to 0.9 s, peak at t = 0.75 s"
+    )
     g = Violation("ground", "link4", 1, 1.0, 1.5, 1.2, -0.032, 0.0, "m")
-    assert g.describe() == ("link4 goes below the ground from t = 1 to 1.5 s (lowest z = "
-                            "-0.032 m at t = 1.2 s)")
+    assert g.describe() == (
+        "link4 goes below the ground from t = 1 to 1.5 s (lowest z = -0.032 m at t = 1.2 s)"
+    )
     p = Violation("position", "elbow", 2, 0.1, 0.3, 0.2, 2.5, 2.356, "rad")
-    assert "elbow position 2.5 rad is above its upper limit 2.356 rad from t = 0.1 to 0.3 s" \
+    assert (
+        "elbow position 2.5 rad is above its upper limit 2.356 rad from t = 0.1 to 0.3 s"
         in p.describe()
+    )
     i = Violation("acc", "shoulder", 1, 0.4, 0.4, 0.4, float("inf"), 5.0, "rad/s²")
     assert i.describe() == "shoulder acceleration is impulsive at t = 0.4 s (its limit is 5 rad/s²)"
 
@@ -135,8 +158,11 @@ def test_robot_acceleration_and_jerk_limits_apply_when_given():
     task = webviz.plan("quintic", W, space="task", joint_limits=lim)
     peaks = task.verdict.joint_peaks
     assert peaks["acc"][0].max() <= 3.0 * (1 + 1e-9) and peaks["jerk"][0].max() <= 20 * (1 + 1e-9)
-    assert max(peaks["acc"][0].max() / 3.0, (peaks["jerk"][0].max() / 20.0),
-               peaks["vel"][0].max() / (2 * np.pi)) == pytest.approx(1.0, abs=2e-4)
+    assert max(
+        peaks["acc"][0].max() / 3.0,
+        (peaks["jerk"][0].max() / 20.0),
+        peaks["vel"][0].max() / (2 * np.pi),
+    ) == pytest.approx(1.0, abs=2e-4)
 
 
 def test_task_space_duration_none_is_the_slowest_limit_exactly():
@@ -215,8 +241,9 @@ def test_no_sample_to_sample_jump_beyond_the_speed_limit():
         method = webviz.METHODS[case % len(webviz.METHODS)]
         W, kw = _random_plan(rng, "task", method)
         try:
-            traj = webviz.plan(method, W, **{**kw, "on_violation": "raise", "duration": None,
-                                             "samples": 500})
+            traj = webviz.plan(
+                method, W, **{**kw, "on_violation": "raise", "duration": None, "samples": 500}
+            )
         except webviz.WebvizError:
             continue
         step = np.abs(np.diff(traj.q, axis=0)) / np.diff(traj.t)[:, None]

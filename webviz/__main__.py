@@ -27,90 +27,175 @@ def _parser() -> argparse.ArgumentParser:
     _serve_options(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     _serve_options(sub.add_parser("serve", help="start the browser app (the default)"))
-    p = sub.add_parser("plan", help="plan a trajectory from a waypoint file, write CSV + JSON",
-                       description="Plan a trajectory and write it as CSV with a JSON sidecar. "
-                       "Units: SI and radians.")
+    p = sub.add_parser(
+        "plan",
+        help="plan a trajectory from a waypoint file, write CSV + JSON",
+        description="Plan a trajectory and write it as CSV with a JSON sidecar. "
+        "Units: SI and radians.",
+    )
     p.add_argument("--method", required=True, help="one of: " + ", ".join(_methods()))
-    p.add_argument("--waypoints", required=True, metavar="FILE",
-                   help="YAML/JSON with points: (m) or joints: (rad), or CSV with a header")
-    p.add_argument("--space", choices=("joint", "task"), default="joint",
-                   help="interpolate joint angles or the tool position (default: joint)")
-    p.add_argument("--duration", type=float, metavar="S",
-                   help="total time in s (default: as fast as the limits allow)")
+    p.add_argument(
+        "--waypoints",
+        required=True,
+        metavar="FILE",
+        help="YAML/JSON with points: (m) or joints: (rad), or CSV with a header",
+    )
+    p.add_argument(
+        "--space",
+        choices=("joint", "task"),
+        default="joint",
+        help="interpolate joint angles or the tool position (default: joint)",
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        metavar="S",
+        help="total time in s (default: as fast as the limits allow)",
+    )
     p.add_argument("--samples", type=int, default=200, metavar="N", help="default: 200")
-    p.add_argument("--vmax", type=_floats, metavar="V", help="velocity limit, one or per axis "
-                   "(comma-separated)")
+    p.add_argument(
+        "--vmax",
+        type=_floats,
+        metavar="V",
+        help="velocity limit, one or per axis (comma-separated)",
+    )
     p.add_argument("--amax", type=_floats, metavar="A", help="acceleration limit")
     p.add_argument("--jmax", type=_floats, metavar="J", help="jerk limit")
-    p.add_argument("--via", choices=("stop", "pass"), help="at interior waypoints "
-                   "(default: the method's own)")
+    p.add_argument(
+        "--via", choices=("stop", "pass"), help="at interior waypoints (default: the method's own)"
+    )
     _law_options(p)
-    p.add_argument("--pitch", type=float, metavar="RAD",
-                   help="the seed arm family's tool approach pitch for position waypoints "
-                   "(default: chosen)")
-    p.add_argument("--q-start", type=_floats, metavar="Q", dest="q_start",
-                   help="the configuration to start near (comma-separated, one per joint); "
-                   "for position waypoints on most arms, the tool holds its orientation")
-    p.add_argument("--joint-vmax", type=_floats, metavar="V", help="the robot's joint speed "
-                   "limit, rad/s (m/s for prismatic joints; default: the URDF's)")
-    p.add_argument("--joint-amax", type=_floats, metavar="A",
-                   help="the robot's joint acceleration limit, rad/s^2 (default: none)")
-    p.add_argument("--joint-jmax", type=_floats, metavar="J",
-                   help="the robot's joint jerk limit, rad/s^3 (default: none)")
-    p.add_argument("--allow-violations", action="store_true",
-                   help="write the trajectory even if it breaks a limit (each one is printed "
-                   "to stderr); by default such a plan is refused and nothing is written")
+    p.add_argument(
+        "--pitch",
+        type=float,
+        metavar="RAD",
+        help="the seed arm family's tool approach pitch for position waypoints (default: chosen)",
+    )
+    p.add_argument(
+        "--q-start",
+        type=_floats,
+        metavar="Q",
+        dest="q_start",
+        help="the configuration to start near (comma-separated, one per joint); "
+        "for position waypoints on most arms, the tool holds its orientation",
+    )
+    p.add_argument(
+        "--joint-vmax",
+        type=_floats,
+        metavar="V",
+        help="the robot's joint speed limit, rad/s (m/s for prismatic joints; default: the URDF's)",
+    )
+    p.add_argument(
+        "--joint-amax",
+        type=_floats,
+        metavar="A",
+        help="the robot's joint acceleration limit, rad/s^2 (default: none)",
+    )
+    p.add_argument(
+        "--joint-jmax",
+        type=_floats,
+        metavar="J",
+        help="the robot's joint jerk limit, rad/s^3 (default: none)",
+    )
+    p.add_argument(
+        "--allow-violations",
+        action="store_true",
+        help="write the trajectory even if it breaks a limit (each one is printed "
+        "to stderr); by default such a plan is refused and nothing is written",
+    )
     _robot_options(p)
-    p.add_argument("--out", required=True, metavar="traj.csv",
-                   help="CSV to write; the sidecar gets the same name with .json")
-    c = sub.add_parser("check", help="audit a trajectory CSV against the robot's limits",
-                       description="Audit a trajectory CSV (a 't' column and one column per "
-                       "joint, named after the robot's joints; optional <joint>_vel, _acc, "
-                       "_jerk): time stamps, joint range, speed (and acceleration / jerk "
-                       "when given), the ground. Exit status: 0 clean, 1 violations found, "
-                       "2 bad input.")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="traj.csv",
+        help="CSV to write; the sidecar gets the same name with .json",
+    )
+    c = sub.add_parser(
+        "check",
+        help="audit a trajectory CSV against the robot's limits",
+        description="Audit a trajectory CSV (a 't' column and one column per "
+        "joint, named after the robot's joints; optional <joint>_vel, _acc, "
+        "_jerk): time stamps, joint range, speed (and acceleration / jerk "
+        "when given), the ground. Exit status: 0 clean, 1 violations found, "
+        "2 bad input.",
+    )
     c.add_argument("file", metavar="FILE", help="the trajectory CSV")
     _robot_options(c)
-    c.add_argument("--vmax", type=_floats, metavar="V",
-                   help="joint speed limit, rad/s, one or per joint (default: the URDF's)")
-    c.add_argument("--amax", type=_floats, metavar="A", help="joint acceleration limit, "
-                   "rad/s^2 (default: the sidecar's, else none)")
-    c.add_argument("--jmax", type=_floats, metavar="J", help="joint jerk limit, rad/s^3 "
-                   "(default: the sidecar's, else none)")
+    c.add_argument(
+        "--vmax",
+        type=_floats,
+        metavar="V",
+        help="joint speed limit, rad/s, one or per joint (default: the URDF's)",
+    )
+    c.add_argument(
+        "--amax",
+        type=_floats,
+        metavar="A",
+        help="joint acceleration limit, rad/s^2 (default: the sidecar's, else none)",
+    )
+    c.add_argument(
+        "--jmax",
+        type=_floats,
+        metavar="J",
+        help="joint jerk limit, rad/s^3 (default: the sidecar's, else none)",
+    )
     bench = sub.add_parser("bench", help="time the planning back end (medians and spread)")
     bench.add_argument("--quick", action="store_true", help="fewer repetitions (under 30 s)")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
-    bench.add_argument("--only", action="append", metavar="SECTION",
-                       help="run only this section (repeatable): kinematics, laws, methods, "
-                       "quality, oracles, app")
-    bench.add_argument("--svg", metavar="PATH", help="also write a chart of the methods and "
-                       "quality sections")
-    bench.add_argument("--robot", action="append", metavar="NAME", dest="robots",
-                       help="the robots section's robots (repeatable; default: every "
-                       "installed one of ur5, panda, so100, and webviz's arm)")
-    sub.add_parser("robots", help="list the robots installed to load by name",
-                   description="The robots --robot NAME and webviz.load_arm(NAME) can load "
-                   "(pip install '.[robots]' installs example-robot-data's).")
+    bench.add_argument(
+        "--only",
+        action="append",
+        metavar="SECTION",
+        help="run only this section (repeatable): kinematics, laws, methods, quality, oracles, app",
+    )
+    bench.add_argument(
+        "--svg", metavar="PATH", help="also write a chart of the methods and quality sections"
+    )
+    bench.add_argument(
+        "--robot",
+        action="append",
+        metavar="NAME",
+        dest="robots",
+        help="the robots section's robots (repeatable; default: every "
+        "installed one of ur5, panda, so100, and webviz's arm)",
+    )
+    sub.add_parser(
+        "robots",
+        help="list the robots installed to load by name",
+        description="The robots --robot NAME and webviz.load_arm(NAME) can load "
+        "(pip install '.[robots]' installs example-robot-data's).",
+    )
     return parser
 
 
 def _serve_options(p) -> None:
-    p.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1; 0.0.0.0 exposes it)")
-    p.add_argument("--port", type=int, default=8080,
-                   help="port (default 8080; if taken, the next free one)")
+    p.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1; 0.0.0.0 exposes it)",
+    )
+    p.add_argument(
+        "--port", type=int, default=8080, help="port (default 8080; if taken, the next free one)"
+    )
     _robot_options(p)
 
 
 def _robot_options(p) -> None:
     group = p.add_mutually_exclusive_group()
-    group.add_argument("--robot", metavar="NAME", help="an installed robot by name (see "
-                       "'python -m webviz robots')")
+    group.add_argument(
+        "--robot", metavar="NAME", help="an installed robot by name (see 'python -m webviz robots')"
+    )
     group.add_argument("--urdf", metavar="PATH", help="any serial-chain URDF file")
-    p.add_argument("--tip", metavar="LINK", help="the tool link (default: the end of the "
-                   "chain, e.g. tool0)")
-    p.add_argument("--package-dir", action="append", metavar="NAME=PATH", dest="package_dirs",
-                   help="where package://NAME/ mesh paths point (repeatable)")
+    p.add_argument(
+        "--tip", metavar="LINK", help="the tool link (default: the end of the chain, e.g. tool0)"
+    )
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        metavar="NAME=PATH",
+        dest="package_dirs",
+        help="where package://NAME/ mesh paths point (repeatable)",
+    )
 
 
 def _arm(args):
@@ -153,8 +238,9 @@ def _floats(text: str):
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number or a comma-separated "
-                                         "list of numbers") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number or a comma-separated list of numbers"
+        ) from None
     return values[0] if len(values) == 1 else tuple(values)
 
 
@@ -167,13 +253,28 @@ def _plan(args) -> int:
 
     arm = _arm(args)
     waypoints, kind = read_waypoints(args.waypoints, arm)
-    options = {o.name: getattr(args, o.name) for law in LAWS.values() for o in law.options
-               if getattr(args, o.name) is not None}
-    traj = plan(args.method, waypoints, kind=kind, space=args.space, duration=args.duration,
-                samples=args.samples, limits=Limits(args.vmax, args.amax, args.jmax),
-                joint_limits=Limits(args.joint_vmax, args.joint_amax, args.joint_jmax),
-                via=args.via, pitch=args.pitch, arm=arm, q_start=args.q_start,
-                on_violation="report" if args.allow_violations else "raise", **options)
+    options = {
+        o.name: getattr(args, o.name)
+        for law in LAWS.values()
+        for o in law.options
+        if getattr(args, o.name) is not None
+    }
+    traj = plan(
+        args.method,
+        waypoints,
+        kind=kind,
+        space=args.space,
+        duration=args.duration,
+        samples=args.samples,
+        limits=Limits(args.vmax, args.amax, args.jmax),
+        joint_limits=Limits(args.joint_vmax, args.joint_amax, args.joint_jmax),
+        via=args.via,
+        pitch=args.pitch,
+        arm=arm,
+        q_start=args.q_start,
+        on_violation="report" if args.allow_violations else "raise",
+        **options,
+    )
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)
     print(f"{traj.method}, {traj.space} space: {m.summary()} -> {csv_path}, {json_path}")
@@ -199,8 +300,9 @@ def _bench(args) -> int:
 
     unknown = [s for s in (args.only or []) if s not in bench.SECTIONS]
     if unknown:
-        raise WebvizError(f"unknown bench section {unknown[0]!r}; "
-                          f"choose from {', '.join(bench.SECTIONS)}")
+        raise WebvizError(
+            f"unknown bench section {unknown[0]!r}; choose from {', '.join(bench.SECTIONS)}"
+        )
     sections = args.only
     if args.svg and sections and not {"methods", "quality"} <= set(sections):
         raise WebvizError("--svg needs the methods and quality sections")
@@ -209,8 +311,7 @@ def _bench(args) -> int:
         from pathlib import Path
 
         Path(args.svg).write_text(bench.chart_svg(result))
-    print(json.dumps(result, indent=2, default=float) if args.json
-          else bench.format_table(result))
+    print(json.dumps(result, indent=2, default=float) if args.json else bench.format_table(result))
     return 0
 
 
@@ -221,8 +322,10 @@ def _robots() -> int:
     for name in names:
         print(f"{name:10s} {robots.describe(name)}")
     if names == ["arm5"]:
-        print("no robot packages installed: pip install '.[robots]' adds UR3/5/10, Panda, "
-              "SO-100/101, Kinova, xArm7, Z1")
+        print(
+            "no robot packages installed: pip install '.[robots]' adds UR3/5/10, Panda, "
+            "SO-100/101, Kinova, xArm7, Z1"
+        )
     return 0
 
 

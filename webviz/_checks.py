@@ -38,8 +38,9 @@ def first_non_number(value, path=()):
     return None
 
 
-def finite_array(name: str, value, *, last: tuple[int, ...] | None = None,
-                 ndim_min: int = 0) -> np.ndarray:
+def finite_array(
+    name: str, value, *, last: tuple[int, ...] | None = None, ndim_min: int = 0
+) -> np.ndarray:
     """``value`` as a float64 array whose trailing shape is ``last``, with every entry a finite
     number (no strings, no booleans).
 
@@ -49,33 +50,35 @@ def finite_array(name: str, value, *, last: tuple[int, ...] | None = None,
         arr = value.astype(float, copy=False)
     else:
         if isinstance(value, np.ndarray) and value.dtype.kind not in "iufO":
-            raise InvalidInputError(f"{name} must be numbers, got an array of "
-                                    f"{value.dtype.name}")
+            raise InvalidInputError(f"{name} must be numbers, got an array of {value.dtype.name}")
         found = first_non_number(value)
         if found is not None:
             path, item = found
             if not path:
-                raise InvalidInputError(f"{name} must be an array of numbers, got {item!r} "
-                                        f"({_kind(item)})")
+                raise InvalidInputError(
+                    f"{name} must be an array of numbers, got {item!r} ({_kind(item)})"
+                )
             where = f"[{', '.join(map(str, path))}]"
             if isinstance(item, np.ndarray):
-                raise InvalidInputError(f"{name}{where} must be numbers, got an array of "
-                                        f"{item.dtype.name}")
-            raise InvalidInputError(f"{name}{where} = {item!r} must be a number, "
-                                    f"not {_kind(item)}")
+                raise InvalidInputError(
+                    f"{name}{where} must be numbers, got an array of {item.dtype.name}"
+                )
+            raise InvalidInputError(f"{name}{where} = {item!r} must be a number, not {_kind(item)}")
         try:
             arr = np.asarray(value, dtype=float)
         except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{name} must be an array of numbers of one shape, "
-                                    f"got {value!r}") from exc
+            raise InvalidInputError(
+                f"{name} must be an array of numbers of one shape, got {value!r}"
+            ) from exc
     if last is not None:
         k = len(last)
-        if arr.ndim < k or arr.shape[arr.ndim - k:] != last:
+        if arr.ndim < k or arr.shape[arr.ndim - k :] != last:
             want = "(..., " + ", ".join(map(str, last)) + ")" if k else "()"
             raise InvalidInputError(f"{name} must have shape {want}, got shape {arr.shape}")
     if arr.ndim < ndim_min:
-        raise InvalidInputError(f"{name} must have at least {ndim_min} dimension(s), "
-                                f"got shape {arr.shape}")
+        raise InvalidInputError(
+            f"{name} must have at least {ndim_min} dimension(s), got shape {arr.shape}"
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         total = arr.sum()
     if not math.isfinite(total) and not np.isfinite(arr).all():  # sum: a fast first look
@@ -99,8 +102,7 @@ def number(name: str, value, unit: str = "") -> float:
 def whole(name: str, value, minimum: int, maximum: int | None = None) -> int:
     """A whole number in [minimum, maximum] (an integral float is accepted)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise InvalidInputError(f"{name} = {value!r} must be a whole number, "
-                                f"not {_kind(value)}")
+        raise InvalidInputError(f"{name} = {value!r} must be a whole number, not {_kind(value)}")
     if isinstance(value, numbers.Integral):
         v = int(value)
     else:

@@ -118,8 +118,9 @@ def _readonly(a) -> np.ndarray:
     return a
 
 
-def load_arm(path: str | Path | None = None, *, tip: str | None = None,
-             package_dirs: dict | None = None) -> Arm:
+def load_arm(
+    path: str | Path | None = None, *, tip: str | None = None, package_dirs: dict | None = None
+) -> Arm:
     """Load a robot: a URDF file, the name of an installed robot (``webviz.robots.names()``),
     or None for webviz's built-in 5-DOF arm.
 
@@ -134,12 +135,14 @@ def load_arm(path: str | Path | None = None, *, tip: str | None = None,
 
     packages = dict(package_dirs or {})
     if path is not None and not isinstance(path, (str, Path)):
-        raise InvalidInputError(f"path must be a URDF file path or a robot name, got "
-                                f"{type(path).__name__} {path!r}")
+        raise InvalidInputError(
+            f"path must be a URDF file path or a robot name, got {type(path).__name__} {path!r}"
+        )
     if path is None:
         urdf_path = default_urdf()
-    elif isinstance(path, str) and (path in robots.ROBOTS or (not Path(path).exists()
-                                                              and robots.is_name(path))):
+    elif isinstance(path, str) and (
+        path in robots.ROBOTS or (not Path(path).exists() and robots.is_name(path))
+    ):
         urdf_path, named_tip, named_packages = robots.resolve(path)
         tip = named_tip if tip is None else tip
         packages = {**named_packages, **packages}
@@ -153,8 +156,11 @@ def load_arm(path: str | Path | None = None, *, tip: str | None = None,
         raise InvalidInputError(f"tip must be a link name, got {type(tip).__name__}")
     try:
         robot = yourdfpy.URDF.load(
-            str(urdf_path), load_meshes=False, build_scene_graph=False,
-            build_collision_scene_graph=False, load_collision_meshes=False,
+            str(urdf_path),
+            load_meshes=False,
+            build_scene_graph=False,
+            build_collision_scene_graph=False,
+            load_collision_meshes=False,
         ).robot
     except Exception as exc:  # lxml, KeyError, ... : whatever the parser says, name the file
         raise InvalidInputError(f"'{urdf_path}' is not a readable URDF: {exc}") from exc
@@ -178,8 +184,10 @@ def _tree(robot, where: Path):
     by_child = {}
     for j in robot.joints:
         if j.child in by_child:
-            raise InvalidInputError(f"'{where}': link '{j.child}' has two parent joints "
-                                    f"('{by_child[j.child].name}' and '{j.name}'): not a tree")
+            raise InvalidInputError(
+                f"'{where}': link '{j.child}' has two parent joints "
+                f"('{by_child[j.child].name}' and '{j.name}'): not a tree"
+            )
         by_child[j.child] = j
     children: dict[str, list] = {}
     for j in robot.joints:
@@ -187,8 +195,10 @@ def _tree(robot, where: Path):
     names = {link.name for link in robot.links}
     roots = sorted(n for n in names if n not in by_child)
     if len(roots) != 1:
-        raise InvalidInputError(f"'{where}': expected one root link, found {len(roots)}: "
-                                f"{', '.join(roots) or 'none (the joints form a loop)'}")
+        raise InvalidInputError(
+            f"'{where}': expected one root link, found {len(roots)}: "
+            f"{', '.join(roots) or 'none (the joints form a loop)'}"
+        )
     return by_child, children, names, roots[0]
 
 
@@ -207,8 +217,15 @@ def _count(link: str, children: dict, seen: set | None = None) -> int:
 
 def _tool_rank(name: str) -> int:
     n = name.lower()
-    return (0 if n == "tool0" else 1 if n.endswith("tcp") else
-            2 if n.startswith(("ee", "tool")) or n.endswith(("end_effector", "eef")) else 3)
+    return (
+        0
+        if n == "tool0"
+        else 1
+        if n.endswith("tcp")
+        else 2
+        if n.startswith(("ee", "tool")) or n.endswith(("end_effector", "eef"))
+        else 3
+    )
 
 
 def _preferred(joints):
@@ -221,10 +238,16 @@ def default_tip(robot, children: dict, root: str) -> str:
     for _ in range(10_000):
         kids = children.get(link, [])
         with_motion = [j for j in kids if _movable(j) or _count(j.child, children) > 0]
-        tools = [j for j in kids if j.type == "fixed" and _count(j.child, children) == 0
-                 and _tool_rank(j.child) < 3]
-        if tools and with_motion and all(not _movable(j) or j.type == "prismatic"
-                                         for j in with_motion):
+        tools = [
+            j
+            for j in kids
+            if j.type == "fixed" and _count(j.child, children) == 0 and _tool_rank(j.child) < 3
+        ]
+        if (
+            tools
+            and with_motion
+            and all(not _movable(j) or j.type == "prismatic" for j in with_motion)
+        ):
             # a tool frame beside a gripper's fingers: the tool
             return _settle(_preferred(tools).child, children)
         if len(with_motion) == 1:
@@ -279,28 +302,43 @@ def _build(robot, urdf_path: Path, tip: str | None, packages: dict) -> Arm:
     if tip is None:
         tip = default_tip(robot, children, root)
     if tip not in names:
-        raise InvalidInputError(f"'{urdf_path}' has no link named '{tip}' "
-                                f"(links: {', '.join(sorted(names))})")
+        raise InvalidInputError(
+            f"'{urdf_path}' has no link named '{tip}' (links: {', '.join(sorted(names))})"
+        )
     path, link = [], tip
     while link in by_child:
         path.append(by_child[link])
         link = by_child[link].parent
     path.reverse()
-    joint_names, kinds, limits, vel, origins, axes, prismatic, frames = [], [], [], [], [], \
-        [], [], []
+    joint_names, kinds, limits, vel, origins, axes, prismatic, frames = (
+        [],
+        [],
+        [],
+        [],
+        [],
+        [],
+        [],
+        [],
+    )
     pending = np.eye(4)  # fixed transforms since the last movable joint
     for joint in path:
         if joint.type in ("floating", "planar"):
-            raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' is {joint.type}: "
-                                    "webviz plans fixed-base serial arms; give a tip below it "
-                                    "or a URDF without a free base")
+            raise InvalidInputError(
+                f"'{urdf_path}': joint '{joint.name}' is {joint.type}: "
+                "webviz plans fixed-base serial arms; give a tip below it "
+                "or a URDF without a free base"
+            )
         if joint.type not in MOVABLE + ("fixed",):
-            raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' has type "
-                                    f"{joint.type!r}, which webviz does not handle")
+            raise InvalidInputError(
+                f"'{urdf_path}': joint '{joint.name}' has type "
+                f"{joint.type!r}, which webviz does not handle"
+            )
         if joint.mimic is not None:
-            raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' on the chain to "
-                                    f"'{tip}' mimics '{joint.mimic.joint}': a coupled chain "
-                                    "is not handled; choose another tip")
+            raise InvalidInputError(
+                f"'{urdf_path}': joint '{joint.name}' on the chain to "
+                f"'{tip}' mimics '{joint.mimic.joint}': a coupled chain "
+                "is not handled; choose another tip"
+            )
         pending = pending @ _origin(joint)
         if joint.type == "fixed":
             frames.append((joint.child, len(joint_names) - 1, pending.copy()))
@@ -313,16 +351,20 @@ def _build(robot, urdf_path: Path, tip: str | None, packages: dict) -> Arm:
             lo, hi = -math.inf, math.inf
         else:
             if lim is None or lim.lower is None or lim.upper is None:
-                raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' has no position "
-                                        "limits")
+                raise InvalidInputError(
+                    f"'{urdf_path}': joint '{joint.name}' has no position limits"
+                )
             lo, hi = float(lim.lower), float(lim.upper)
             if not lo < hi:
-                raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' limits "
-                                        f"[{lo}, {hi}] must have lower < upper")
+                raise InvalidInputError(
+                    f"'{urdf_path}': joint '{joint.name}' limits "
+                    f"[{lo}, {hi}] must have lower < upper"
+                )
         speed = None if lim is None else lim.velocity
         if speed is not None and speed < 0:
-            raise InvalidInputError(f"'{urdf_path}': joint '{joint.name}' velocity limit "
-                                    f"{speed} must be > 0")
+            raise InvalidInputError(
+                f"'{urdf_path}': joint '{joint.name}' velocity limit {speed} must be > 0"
+            )
         if not speed:
             speed = DEFAULT_LINEAR_SPEED if joint.type == "prismatic" else DEFAULT_SPEED
         joint_names.append(joint.name)
@@ -335,8 +377,9 @@ def _build(robot, urdf_path: Path, tip: str | None, packages: dict) -> Arm:
         frames.append((joint.child, len(joint_names) - 1, np.eye(4)))
         pending = np.eye(4)
     if not joint_names:
-        raise InvalidInputError(f"'{urdf_path}': no movable joint between the root link "
-                                f"'{root}' and '{tip}'")
+        raise InvalidInputError(
+            f"'{urdf_path}': no movable joint between the root link '{root}' and '{tip}'"
+        )
     on_chain = {j.name for j in path}
     held = {}
     for j in robot.joints:
@@ -352,15 +395,20 @@ def _build(robot, urdf_path: Path, tip: str | None, packages: dict) -> Arm:
     for j in robot.joints:  # a mimic joint: multiplier * its leader + offset
         if j.name not in on_chain and j.type in MOVABLE and j.mimic is not None:
             lead = held.get(j.mimic.joint, 0.0)
-            held[j.name] = float((j.mimic.multiplier if j.mimic.multiplier is not None
-                                  else 1.0) * lead + (j.mimic.offset or 0.0))
+            held[j.name] = float(
+                (j.mimic.multiplier if j.mimic.multiplier is not None else 1.0) * lead
+                + (j.mimic.offset or 0.0)
+            )
     # turn each joint's axis onto z: F_i = A_(i-1)^T O_i A_i with A_i taking z to axis i
     A = [_onto_z(a) for a in axes]
     F = [(A[i - 1].T if i else np.eye(4)) @ origins[i] @ A[i] for i in range(len(A))]
     frames = [(n, j, o if j < 0 else A[j].T @ o) for n, j, o in frames]
-    chain = Chain(F=_readonly(F), prismatic=np.array(prismatic, dtype=bool),
-                  tip=_readonly(A[-1].T @ pending),
-                  frames=tuple((n, i, _readonly(o)) for n, i, o in frames))
+    chain = Chain(
+        F=_readonly(F),
+        prismatic=np.array(prismatic, dtype=bool),
+        tip=_readonly(A[-1].T @ pending),
+        frames=tuple((n, i, _readonly(o)) for n, i, o in frames),
+    )
     chain.prismatic.setflags(write=False)
     return Arm(
         name=robot.name,

@@ -81,17 +81,26 @@ def detect(arm) -> Arm5 | None:
         return None
     z = [p[2] for p in points]
     # rounded to 1e-12 m so that 0.155 + 0.099 - 0.155 reads back as 0.099
-    lengths = tuple(round(float(v), 12) for v in
-                    (z[1], z[2] - z[1], z[3] - z[2], z[4] - z[3], z[5] - z[4]))
+    lengths = tuple(
+        round(float(v), 12) for v in (z[1], z[2] - z[1], z[3] - z[2], z[4] - z[3], z[5] - z[4])
+    )
     if min(lengths[:3]) <= 0 or lengths[3] + lengths[4] <= 0 or abs(z[0]) > _GEOMETRY_TOL:
         return None
     l1, l2, l3, l4, l5 = lengths
     half = math.pi / 2
-    dh = np.array([[0.0, l1, 0.0, half], [half, 0.0, l2, math.pi], [0.0, 0.0, l3, math.pi],
-                   [-half, 0.0, 0.0, -half], [0.0, l4 + l5, 0.0, 0.0]])
+    dh = np.array(
+        [
+            [0.0, l1, 0.0, half],
+            [half, 0.0, l2, math.pi],
+            [0.0, 0.0, l3, math.pi],
+            [-half, 0.0, 0.0, -half],
+            [0.0, l4 + l5, 0.0, 0.0],
+        ]
+    )
     dh.setflags(write=False)
-    moving_frames = tuple((name, round(float(p[2]), 12)) for name, p in frame_points
-                          if p[2] > l1 + _GEOMETRY_TOL)
+    moving_frames = tuple(
+        (name, round(float(p[2]), 12)) for name, p in frame_points if p[2] > l1 + _GEOMETRY_TOL
+    )
     return Arm5(lengths=lengths, dh=dh, moving_frames=moving_frames)
 
 
@@ -117,9 +126,20 @@ def _fk_parts(lengths, q1, q2, q3, q4, q5):
     rho = l2 * np.sin(phi2) + l3 * np.sin(phi3) + (l4 + l5) * s4
     z = l1 + l2 * np.cos(phi2) + l3 * np.cos(phi3) + (l4 + l5) * c4
     c4c5, c4s5 = c4 * c5, c4 * s5
-    return (c1 * c4c5 - s1 * s5, -c1 * c4s5 - s1 * c5, c1 * s4, c1 * rho,
-            s1 * c4c5 + c1 * s5, -s1 * c4s5 + c1 * c5, s1 * s4, s1 * rho,
-            -s4 * c5, s4 * s5, c4, z)
+    return (
+        c1 * c4c5 - s1 * s5,
+        -c1 * c4s5 - s1 * c5,
+        c1 * s4,
+        c1 * rho,
+        s1 * c4c5 + c1 * s5,
+        -s1 * c4s5 + c1 * c5,
+        s1 * s4,
+        s1 * rho,
+        -s4 * c5,
+        s4 * s5,
+        c4,
+        z,
+    )
 
 
 def fk(arm, q) -> np.ndarray:
@@ -238,8 +258,11 @@ def tool_pose(position, pitch, roll=0.0) -> np.ndarray:
     roll = finite_array("roll", roll)
     psi = _azimuth(p, np.zeros(p.shape[:-1]))
     shape = np.broadcast_shapes(psi.shape, pitch.shape, roll.shape)
-    R = _rz(np.broadcast_to(psi, shape)) @ _ry(np.broadcast_to(math.pi / 2 - pitch, shape)) \
+    R = (
+        _rz(np.broadcast_to(psi, shape))
+        @ _ry(np.broadcast_to(math.pi / 2 - pitch, shape))
         @ _rz(np.broadcast_to(roll, shape))
+    )
     T = np.zeros(shape + (4, 4))
     T[..., :3, :3] = R
     T[..., :3, 3] = np.broadcast_to(p, shape + (3,))

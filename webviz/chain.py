@@ -176,8 +176,9 @@ def fk_jets(arm, Q: np.ndarray, *, jacobian: bool = False, heights: bool = False
             s, co = J.sin_cos(Q[:, :, i])
             s, co = s[..., None], co[..., None]
             x, y = R[..., :, 0], R[..., :, 1]
-            R = np.stack([J.mul(co, x) + J.mul(s, y), J.mul(co, y) - J.mul(s, x),
-                          R[..., :, 2]], axis=-1)
+            R = np.stack(
+                [J.mul(co, x) + J.mul(s, y), J.mul(co, y) - J.mul(s, x), R[..., :, 2]], axis=-1
+            )
         if heights:
             moving.append((R, p))
     TR, Tp = _parts(c.tip)
@@ -211,8 +212,7 @@ def scalar_model(arm):
     (r00, r01, r02, r10, r11, r12, r20, r21, r22), (p0, p1, p2) = F[0]
 
     def model(q):
-        a00, a01, a02, a10, a11, a12, a20, a21, a22 = r00, r01, r02, r10, r11, r12, r20, r21, \
-            r22
+        a00, a01, a02, a10, a11, a12, a20, a21, a22 = r00, r01, r02, r10, r11, r12, r20, r21, r22
         x, y, z = p0, p1, p2
         axes, origins = [], []
         for i in range(dof):
@@ -221,12 +221,21 @@ def scalar_model(arm):
                 x += a00 * t0 + a01 * t1 + a02 * t2
                 y += a10 * t0 + a11 * t1 + a12 * t2
                 z += a20 * t0 + a21 * t1 + a22 * t2
-                a00, a01, a02 = (a00 * f00 + a01 * f10 + a02 * f20, a00 * f01 + a01 * f11
-                                 + a02 * f21, a00 * f02 + a01 * f12 + a02 * f22)
-                a10, a11, a12 = (a10 * f00 + a11 * f10 + a12 * f20, a10 * f01 + a11 * f11
-                                 + a12 * f21, a10 * f02 + a11 * f12 + a12 * f22)
-                a20, a21, a22 = (a20 * f00 + a21 * f10 + a22 * f20, a20 * f01 + a21 * f11
-                                 + a22 * f21, a20 * f02 + a21 * f12 + a22 * f22)
+                a00, a01, a02 = (
+                    a00 * f00 + a01 * f10 + a02 * f20,
+                    a00 * f01 + a01 * f11 + a02 * f21,
+                    a00 * f02 + a01 * f12 + a02 * f22,
+                )
+                a10, a11, a12 = (
+                    a10 * f00 + a11 * f10 + a12 * f20,
+                    a10 * f01 + a11 * f11 + a12 * f21,
+                    a10 * f02 + a11 * f12 + a12 * f22,
+                )
+                a20, a21, a22 = (
+                    a20 * f00 + a21 * f10 + a22 * f20,
+                    a20 * f01 + a21 * f11 + a22 * f21,
+                    a20 * f02 + a21 * f12 + a22 * f22,
+                )
             axes.append((a02, a12, a22))
             origins.append((x, y, z))
             qi = q[i]
@@ -244,12 +253,23 @@ def scalar_model(arm):
         x += a00 * t0 + a01 * t1 + a02 * t2
         y += a10 * t0 + a11 * t1 + a12 * t2
         z += a20 * t0 + a21 * t1 + a22 * t2
-        R = ((a00 * f00 + a01 * f10 + a02 * f20, a00 * f01 + a01 * f11 + a02 * f21,
-              a00 * f02 + a01 * f12 + a02 * f22),
-             (a10 * f00 + a11 * f10 + a12 * f20, a10 * f01 + a11 * f11 + a12 * f21,
-              a10 * f02 + a11 * f12 + a12 * f22),
-             (a20 * f00 + a21 * f10 + a22 * f20, a20 * f01 + a21 * f11 + a22 * f21,
-              a20 * f02 + a21 * f12 + a22 * f22))
+        R = (
+            (
+                a00 * f00 + a01 * f10 + a02 * f20,
+                a00 * f01 + a01 * f11 + a02 * f21,
+                a00 * f02 + a01 * f12 + a02 * f22,
+            ),
+            (
+                a10 * f00 + a11 * f10 + a12 * f20,
+                a10 * f01 + a11 * f11 + a12 * f21,
+                a10 * f02 + a11 * f12 + a12 * f22,
+            ),
+            (
+                a20 * f00 + a21 * f10 + a22 * f20,
+                a20 * f01 + a21 * f11 + a22 * f21,
+                a20 * f02 + a21 * f12 + a22 * f22,
+            ),
+        )
         cols = []
         for i in range(dof):
             u0, u1, u2 = axes[i]
@@ -258,8 +278,7 @@ def scalar_model(arm):
             else:
                 o0, o1, o2 = origins[i]
                 d0, d1, d2 = x - o0, y - o1, z - o2
-                cols.append((u1 * d2 - u2 * d1, u2 * d0 - u0 * d2, u0 * d1 - u1 * d0,
-                             u0, u1, u2))
+                cols.append((u1 * d2 - u2 * d1, u2 * d0 - u0 * d2, u0 * d1 - u1 * d0, u0, u1, u2))
         return (x, y, z), R, cols
 
     return model

@@ -60,10 +60,15 @@ class Report:
         return not self.violations
 
     def summary(self) -> str:
-        found = (f"{len(self.violations)} violation{'s' if len(self.violations) != 1 else ''}"
-                 if self.violations else "no violation")
-        return (f"checked {self.samples:,} samples over {self.duration:.4g} s of "
-                f"{len(self.joint_names)} joints ({', '.join(self.checked)}): {found}")
+        found = (
+            f"{len(self.violations)} violation{'s' if len(self.violations) != 1 else ''}"
+            if self.violations
+            else "no violation"
+        )
+        return (
+            f"checked {self.samples:,} samples over {self.duration:.4g} s of "
+            f"{len(self.joint_names)} joints ({', '.join(self.checked)}): {found}"
+        )
 
 
 def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None) -> Report:
@@ -92,13 +97,16 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
             columns[name] = np.asarray(source.q[:, i])
             if source.space == "joint":
                 for k, q in enumerate(QUANTITIES):
-                    columns[f"{name}_{q}"] = np.asarray((source.vel, source.acc,
-                                                         source.jerk)[k][:, i])
+                    columns[f"{name}_{q}"] = np.asarray(
+                        (source.vel, source.acc, source.jerk)[k][:, i]
+                    )
     elif isinstance(source, dict):
         columns = {str(k): finite_array(str(k), v) for k, v in source.items()}
     else:
-        raise InvalidInputError(f"check() takes a CSV path, a Trajectory or a mapping of "
-                                f"columns, got {type(source).__name__}")
+        raise InvalidInputError(
+            f"check() takes a CSV path, a Trajectory or a mapping of "
+            f"columns, got {type(source).__name__}"
+        )
     arm = default_arm() if arm is None else arm
     limits = as_limits("limits", limits)
     fields = {q: getattr(limits, q) for q in QUANTITIES}
@@ -127,8 +135,10 @@ def read_columns(path: Path) -> tuple[dict, dict]:
         raise InvalidInputError(f"{path} is empty")
     header = [h.strip() for h in rows[0].split(",")]
     if "t" not in header:
-        raise InvalidInputError(f"{path}: no 't' column (time, s) in its header line; a "
-                                "trajectory CSV starts with a header such as t,<joint>,...")
+        raise InvalidInputError(
+            f"{path}: no 't' column (time, s) in its header line; a "
+            "trajectory CSV starts with a header such as t,<joint>,..."
+        )
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise InvalidInputError(f"{path}: column {dup!r} appears twice in the header")
@@ -136,26 +146,30 @@ def read_columns(path: Path) -> tuple[dict, dict]:
     for i, row in enumerate(rows[1:], start=2):
         cells = row.split(",")
         if len(cells) != len(header):
-            raise InvalidInputError(f"{path}: line {i} has {len(cells)} values, the header "
-                                    f"has {len(header)}")
+            raise InvalidInputError(
+                f"{path}: line {i} has {len(cells)} values, the header has {len(header)}"
+            )
         try:
             data[i - 2] = [float(c) for c in cells]
         except ValueError:
-            raise InvalidInputError(f"{path}: line {i} holds a value that is not a number") \
-                from None
+            raise InvalidInputError(
+                f"{path}: line {i} holds a value that is not a number"
+            ) from None
     bad = ~np.isfinite(data)
     if bad.any():
         i, j = np.argwhere(bad)[0]
-        raise InvalidInputError(f"{path}: line {i + 2}, column {header[j]!r} is {data[i, j]}, "
-                                "not a finite number")
+        raise InvalidInputError(
+            f"{path}: line {i + 2}, column {header[j]!r} is {data[i, j]}, not a finite number"
+        )
     columns = {name: data[:, j] for j, name in enumerate(header)}
     recorded = {}
     side = path.with_suffix(".json")
     if side.exists():
         try:
             meta = json.loads(side.read_text())
-            recorded = {q: v for q, v in (meta.get("joint_limits") or {}).items()
-                        if q in ("acc", "jerk")}
+            recorded = {
+                q: v for q, v in (meta.get("joint_limits") or {}).items() if q in ("acc", "jerk")
+            }
             if isinstance(meta.get("robot"), dict):
                 recorded["robot"] = meta["robot"]
         except (OSError, ValueError, AttributeError):
@@ -171,9 +185,11 @@ def _recorded_arm(robot: dict, path: Path) -> Arm:
     try:
         return load_arm(source, tip=robot.get("tool_link"))
     except InvalidInputError as exc:
-        raise InvalidInputError(f"{path}'s sidecar names the robot {robot.get('name')!r} "
-                                f"({source}), which cannot be loaded here ({exc}); give the "
-                                "robot (--robot NAME or --urdf PATH)") from None
+        raise InvalidInputError(
+            f"{path}'s sidecar names the robot {robot.get('name')!r} "
+            f"({source}), which cannot be loaded here ({exc}); give the "
+            "robot (--robot NAME or --urdf PATH)"
+        ) from None
 
 
 def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
@@ -184,7 +200,8 @@ def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
     if missing:
         raise InvalidInputError(
             f"no column for joint {missing[0]!r}: give one column per joint of "
-            f"{arm.name} ({', '.join(names)}), named so; columns: {', '.join(columns)}")
+            f"{arm.name} ({', '.join(names)}), named so; columns: {', '.join(columns)}"
+        )
     t = np.asarray(columns["t"], dtype=float)
     n = len(t)
     if n < 2:
@@ -198,8 +215,19 @@ def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
     dt = np.diff(t)
     for i in np.nonzero(dt <= 0)[0]:
         kind = "repeated" if dt[i] == 0 else "backward"
-        out.append(Violation("time", "t", int(i + 1), float(t[i]), float(t[i + 1]),
-                             float(t[i + 1]), float(t[i + 1]), float(t[i]), kind))
+        out.append(
+            Violation(
+                "time",
+                "t",
+                int(i + 1),
+                float(t[i]),
+                float(t[i + 1]),
+                float(t[i + 1]),
+                float(t[i + 1]),
+                float(t[i]),
+                kind,
+            )
+        )
     good = dt > 0  # steps the divided differences may use
     # range at every sample
     lo, hi = arm.limits[:, 0], arm.limits[:, 1]
@@ -218,20 +246,39 @@ def _audit(columns: dict, arm: Arm, robot: dict) -> Report:
         checked.append({"vel": "speed", "acc": "acceleration", "jerk": "jerk"}[qname])
         bound = lim * (1 + RTOL)
         if k in series:
-            out += _runs(qname, names, t, np.abs(series[k]), -np.inf, bound, -lim, lim,
-                         arm.units(k))
+            out += _runs(
+                qname, names, t, np.abs(series[k]), -np.inf, bound, -lim, lim, arm.units(k)
+            )
         base = max(j for j in series if j < k)
         mean_t, mean_v, noise = _divided(t, series[base], k - base, good)
         if len(mean_t):
-            out += _runs(qname, names, mean_t, np.abs(mean_v), -np.inf, bound + noise, -lim,
-                         lim, arm.units(k))
+            out += _runs(
+                qname,
+                names,
+                mean_t,
+                np.abs(mean_v),
+                -np.inf,
+                bound + noise,
+                -lim,
+                lim,
+                arm.units(k),
+            )
     # the ground
     from .chain import frame_heights, moving_frames
 
     z = frame_heights(arm, q)  # (n, frames)
     frames = [name for name, _, _ in moving_frames(arm)]
-    out += _runs("ground", frames, t, z, np.full(len(frames), -1e-9), np.inf,
-                 np.zeros(len(frames)), np.inf, "m")
+    out += _runs(
+        "ground",
+        frames,
+        t,
+        z,
+        np.full(len(frames), -1e-9),
+        np.inf,
+        np.zeros(len(frames)),
+        np.inf,
+        "m",
+    )
     checked.append("ground")
     return Report(sort_violations(_merge(out)), n, float(t[-1] - t[0]), names, tuple(checked))
 
@@ -245,7 +292,7 @@ def _divided(t, x, order: int, good):
         return np.zeros(0), np.zeros((0, x.shape[1])), np.zeros((0, x.shape[1]))
     ok = np.ones(n - order, dtype=bool)
     for s in range(order):
-        ok &= good[s:n - order + s]
+        ok &= good[s : n - order + s]
     d = x.astype(float)
     scale = np.abs(x).max(axis=0) + 1e-300
     err = np.full_like(d, 4 * EPS) * scale  # a float's own rounding, at the data's size
@@ -277,14 +324,26 @@ def _runs(quantity, names, t, values, lo, hi, lim_lo, lim_hi, unit) -> list[Viol
             k = run[int(np.argmax(excess))]
             value = float(values[k, j])
             if quantity in ("position", "ground"):
-                limit = float(np.broadcast_to(lim_hi, values.shape[1:])[j]
-                              if value > hi[k, j] else np.broadcast_to(lim_lo,
-                                                                       values.shape[1:])[j])
+                limit = float(
+                    np.broadcast_to(lim_hi, values.shape[1:])[j]
+                    if value > hi[k, j]
+                    else np.broadcast_to(lim_lo, values.shape[1:])[j]
+                )
             else:
                 limit = float(np.broadcast_to(lim_hi, values.shape[1:])[j])
-            out.append(Violation(quantity, names[j], int(j), float(t[run[0]]),
-                                 float(t[run[-1]]), float(t[k]), value, limit,
-                                 unit if isinstance(unit, str) else unit[j]))
+            out.append(
+                Violation(
+                    quantity,
+                    names[j],
+                    int(j),
+                    float(t[run[0]]),
+                    float(t[run[-1]]),
+                    float(t[k]),
+                    value,
+                    limit,
+                    unit if isinstance(unit, str) else unit[j],
+                )
+            )
     return out
 
 
@@ -299,8 +358,17 @@ def _merge(violations: list[Violation]) -> list[Violation]:
         if last is not None and v.quantity not in ("time",) and v.t0 <= out[last].t1:
             a = out[last]
             best = v if abs(v.value) > abs(a.value) else a
-            out[last] = Violation(a.quantity, a.axis, a.index, a.t0, max(a.t1, v.t1),
-                                  best.time, best.value, best.limit, best.unit)
+            out[last] = Violation(
+                a.quantity,
+                a.axis,
+                a.index,
+                a.t0,
+                max(a.t1, v.t1),
+                best.time,
+                best.value,
+                best.limit,
+                best.unit,
+            )
             continue
         key[k] = len(out)
         out.append(v)

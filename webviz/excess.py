@@ -32,8 +32,7 @@ def rate_violations(pp, checks, names, units) -> list[Violation]:
     """Finite excesses of the law's rates, exact. ``units(nu)``: the unit of each axis."""
     out, fine = [], []
     for nu, lim in checks:
-        out += law_violations(pp, nu, -lim, lim, names, QUANTITIES[nu - 1], units(nu),
-                              fine=fine)
+        out += law_violations(pp, nu, -lim, lim, names, QUANTITIES[nu - 1], units(nu), fine=fine)
     return out
 
 
@@ -49,16 +48,38 @@ def impulses(pp, robot: dict, names, units) -> list[Violation]:
             jumps = jumps[jumps[:, 2] > RTOL * lim[jumps[:, 1].astype(int)]]
         for t, axis, _ in jumps:
             d = int(axis)
-            out.append(Violation(q, names[d], d, float(t), float(t), float(t), math.inf,
-                                 float(lim[d]), units(nu)[d]))
+            out.append(
+                Violation(
+                    q,
+                    names[d],
+                    d,
+                    float(t),
+                    float(t),
+                    float(t),
+                    math.inf,
+                    float(lim[d]),
+                    units(nu)[d],
+                )
+            )
     return out
 
 
 def ground_violations(frames, covered, k: float = 1.0) -> list[Violation]:
     """Where the link frames ``frames`` go below z = 0 (a cover's results; times * k)."""
-    return [Violation("ground", frames[comp], comp, k * float(t0), k * float(t1),
-                      k * float(tp), float(value), 0.0, "m")
-            for comp, t0, t1, tp, value in covered.spans()]
+    return [
+        Violation(
+            "ground",
+            frames[comp],
+            comp,
+            k * float(t0),
+            k * float(t1),
+            k * float(tp),
+            float(value),
+            0.0,
+            "m",
+        )
+        for comp, t0, t1, tp, value in covered.spans()
+    ]
 
 
 def range_violations(covered, arm, k: float = 1.0) -> list[Violation]:
@@ -68,8 +89,19 @@ def range_violations(covered, arm, k: float = 1.0) -> list[Violation]:
     out = []
     for comp, t0, t1, tp, value in covered.spans():
         limit = hi[comp] if value > hi[comp] else lo[comp]
-        out.append(Violation("position", arm.joint_names[comp], comp, k * t0, k * t1, k * tp,
-                             float(value), float(limit), units[comp]))
+        out.append(
+            Violation(
+                "position",
+                arm.joint_names[comp],
+                comp,
+                k * t0,
+                k * t1,
+                k * tp,
+                float(value),
+                float(limit),
+                units[comp],
+            )
+        )
     return out
 
 
@@ -83,8 +115,19 @@ def joint_rate_violations(results: dict, arm, robot: dict, k: float = 1.0) -> li
         lim = robot[q]
         units = arm.units(nu)
         for comp, t0, t1, tp, value in results[q].spans(k**nu):
-            out.append(Violation(q, arm.joint_names[comp], comp, k * t0, k * t1, k * tp,
-                                 abs(float(value)) / k**nu, float(lim[comp]), units[comp]))
+            out.append(
+                Violation(
+                    q,
+                    arm.joint_names[comp],
+                    comp,
+                    k * t0,
+                    k * t1,
+                    k * tp,
+                    abs(float(value)) / k**nu,
+                    float(lim[comp]),
+                    units[comp],
+                )
+            )
     return out
 
 
@@ -110,6 +153,7 @@ def path_impulses(cover, robot: dict, arm, k: float = 1.0) -> list[Violation]:
         units = arm.units(nu)
         for i, d in zip(*np.nonzero(hit)):
             t = k * float(times[i])
-            out.append(Violation(q, arm.joint_names[d], int(d), t, t, t, math.inf,
-                                 float(lim[d]), units[d]))
+            out.append(
+                Violation(q, arm.joint_names[d], int(d), t, t, t, math.inf, float(lim[d]), units[d])
+            )
     return out

@@ -70,8 +70,11 @@ def sidecar(traj: Trajectory) -> dict:
     law = LAWS.get(traj.method)
     own = [o.name for o in law.options] if law is not None else []
     verdict = traj.verdict
-    robot = {} if verdict is None else {
-        q: (None if v is None else v.tolist()) for q, v in verdict.joint_limits.items()}
+    robot = (
+        {}
+        if verdict is None
+        else {q: (None if v is None else v.tolist()) for q, v in verdict.joint_limits.items()}
+    )
     arguments = {
         "method": traj.method,
         "waypoints": traj.waypoints.tolist(),
@@ -107,10 +110,20 @@ def sidecar(traj: Trajectory) -> dict:
     if verdict is not None:
         out["verdict"] = {
             "checked": list(verdict.checked),
-            "violations": [{"quantity": v.quantity, "axis": v.axis, "t0": v.t0, "t1": v.t1,
-                            "time": v.time, "value": _json_number(v.value), "limit": v.limit,
-                            "unit": v.unit, "text": v.describe()}
-                           for v in verdict.violations],
+            "violations": [
+                {
+                    "quantity": v.quantity,
+                    "axis": v.axis,
+                    "t0": v.t0,
+                    "t1": v.t1,
+                    "time": v.time,
+                    "value": _json_number(v.value),
+                    "limit": v.limit,
+                    "unit": v.unit,
+                    "text": v.describe(),
+                }
+                for v in verdict.violations
+            ],
         }
     return out
 
@@ -122,11 +135,17 @@ def _robot(arm) -> dict | None:
         return None
     from . import robots
 
-    by_name = next((n for n in robots.names() if robots.resolve(n)[0].resolve() ==
-                    arm.urdf_path), None)
-    return {"name": arm.name, "load_as": by_name, "urdf": str(arm.urdf_path),
-            "base_link": arm.base_link, "tool_link": arm.tool_link,
-            "joint_kinds": list(arm.kinds)}
+    by_name = next(
+        (n for n in robots.names() if robots.resolve(n)[0].resolve() == arm.urdf_path), None
+    )
+    return {
+        "name": arm.name,
+        "load_as": by_name,
+        "urdf": str(arm.urdf_path),
+        "base_link": arm.base_link,
+        "tool_link": arm.tool_link,
+        "joint_kinds": list(arm.kinds),
+    }
 
 
 def _json_number(x: float):
@@ -151,8 +170,11 @@ def write_csv(traj: Trajectory, path: str | Path) -> tuple[Path, Path]:
     temps = []
     try:
         for target, data in payloads:
-            fd, tmp = tempfile.mkstemp(dir=target.parent if str(target.parent) else ".",
-                                       prefix=f".{target.name}.", suffix=".tmp")
+            fd, tmp = tempfile.mkstemp(
+                dir=target.parent if str(target.parent) else ".",
+                prefix=f".{target.name}.",
+                suffix=".tmp",
+            )
             temps.append(tmp)
             with os.fdopen(fd, "wb") as fh:
                 fh.write(data)
@@ -187,10 +209,10 @@ def read_csv(path: str | Path) -> Trajectory:
     n_axes = next((i for i, h in enumerate(header) if h.endswith("_vel")), 0) - 1
     if n_axes < 1:
         raise InvalidInputError(f"{path}: no velocity columns in the header")
-    axes = tuple(header[1:1 + n_axes])
-    block = [data[:, 1 + k * n_axes:1 + (k + 1) * n_axes] for k in range(4)]
-    extra_names = header[1 + 4 * n_axes:]
-    extra = data[:, 1 + 4 * n_axes:]
+    axes = tuple(header[1 : 1 + n_axes])
+    block = [data[:, 1 + k * n_axes : 1 + (k + 1) * n_axes] for k in range(4)]
+    extra_names = header[1 + 4 * n_axes :]
+    extra = data[:, 1 + 4 * n_axes :]
     meta = {}
     side = sidecar_path(path)
     if side.exists():
@@ -210,18 +232,33 @@ def read_csv(path: str | Path) -> Trajectory:
         tool = block[0]
         joint_names = tuple(extra_names)
     lim = meta.get("limits")
-    limits = ResolvedLimits(*(frozen(np.asarray(lim[k], dtype=float)) if lim else
-                              frozen(np.full(n_axes, np.nan)) for k in ("vel", "acc", "jerk")))
+    limits = ResolvedLimits(
+        *(
+            frozen(np.asarray(lim[k], dtype=float)) if lim else frozen(np.full(n_axes, np.nan))
+            for k in ("vel", "acc", "jerk")
+        )
+    )
     return Trajectory(
-        t=frozen(t), pos=frozen(block[0]), vel=frozen(block[1]), acc=frozen(block[2]),
-        jerk=frozen(block[3]), axis_names=axes, method=meta.get("method", "unknown"),
-        space=space, duration=float(meta.get("duration", t[-1])), limits=limits,
+        t=frozen(t),
+        pos=frozen(block[0]),
+        vel=frozen(block[1]),
+        acc=frozen(block[2]),
+        jerk=frozen(block[3]),
+        axis_names=axes,
+        method=meta.get("method", "unknown"),
+        space=space,
+        duration=float(meta.get("duration", t[-1])),
+        limits=limits,
         waypoints=frozen(np.asarray(meta.get("waypoints", []), dtype=float)),
         via=meta.get("via", ""),
         waypoint_times=frozen(np.asarray(meta.get("waypoint_times", []), dtype=float)),
-        joint_names=tuple(meta.get("joint_names", joint_names)), q=frozen(q),
-        q_vel=frozen(qd), q_acc=frozen(qdd), q_jerk=frozen(qddd),
-        options=meta.get("options", {}), tool_positions=None if tool is None else frozen(tool),
+        joint_names=tuple(meta.get("joint_names", joint_names)),
+        q=frozen(q),
+        q_vel=frozen(qd),
+        q_acc=frozen(qdd),
+        q_jerk=frozen(qddd),
+        options=meta.get("options", {}),
+        tool_positions=None if tool is None else frozen(tool),
     )
 
 
@@ -235,8 +272,9 @@ def _read_text(path: Path, limit: int | None = MAX_WAYPOINT_BYTES) -> str:
         raise InvalidInputError(f"{path} is not a file")
     size = path.stat().st_size
     if limit is not None and size > limit:
-        raise InvalidInputError(f"{path} is {size:,} bytes; waypoint files are at most "
-                                f"{limit:,} bytes")
+        raise InvalidInputError(
+            f"{path} is {size:,} bytes; waypoint files are at most {limit:,} bytes"
+        )
     try:
         return path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -260,8 +298,10 @@ def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray,
     (see ``read_waypoints``)."""
     if isinstance(text, bytes):
         if len(text) > MAX_WAYPOINT_BYTES:
-            raise InvalidInputError(f"{name} is {len(text):,} bytes; waypoint files are at "
-                                    f"most {MAX_WAYPOINT_BYTES:,} bytes")
+            raise InvalidInputError(
+                f"{name} is {len(text):,} bytes; waypoint files are at "
+                f"most {MAX_WAYPOINT_BYTES:,} bytes"
+            )
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError:
@@ -272,8 +312,9 @@ def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray,
     elif suffix in (".yml", ".yaml", ".json"):
         rows, kind, columns = _parse_mapping(text, name, suffix)
     else:
-        raise InvalidInputError(f"{name}: unknown waypoint format {suffix or '(none)'!r}; "
-                                "use .yml/.yaml, .json or .csv")
+        raise InvalidInputError(
+            f"{name}: unknown waypoint format {suffix or '(none)'!r}; use .yml/.yaml, .json or .csv"
+        )
     bad = first_non_number(rows)
     if bad is not None and len(bad[0]) == 2:  # YAML true is not 1.0, "0.2" is not 0.2
         (k, j), item = bad
@@ -283,11 +324,13 @@ def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray,
     except (TypeError, ValueError):
         W = None
     if W is None:
-        raise InvalidInputError(f"{name}: every waypoint must be a list of numbers, "
-                                "all of the same length")
+        raise InvalidInputError(
+            f"{name}: every waypoint must be a list of numbers, all of the same length"
+        )
     if W.ndim != 2:
-        raise InvalidInputError(f"{name}: every waypoint must be a list of numbers, "
-                                "all of the same length")
+        raise InvalidInputError(
+            f"{name}: every waypoint must be a list of numbers, all of the same length"
+        )
     if len(W) > MAX_WAYPOINTS:
         raise InvalidInputError(f"{name}: {len(W)} waypoints; at most {MAX_WAYPOINTS}")
     if len(W) < 2:
@@ -306,8 +349,10 @@ def _joint_order(columns: list[str], arm, name: str) -> list[int]:
     known = set(arm.joint_names)
     for c in columns:
         if c not in known:
-            raise InvalidInputError(f"{name}: column {c!r} is not a joint of {arm.name} (its "
-                                    f"joints: {', '.join(arm.joint_names)})")
+            raise InvalidInputError(
+                f"{name}: column {c!r} is not a joint of {arm.name} (its "
+                f"joints: {', '.join(arm.joint_names)})"
+            )
     if len(set(columns)) != len(columns):
         twice = next(c for c in columns if columns.count(c) > 1)
         raise InvalidInputError(f"{name}: joint {twice!r} has two columns")
@@ -329,26 +374,34 @@ def _parse_mapping(text: str, name: str, suffix: str):
         try:
             doc = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            raise InvalidInputError(f"{name}: not valid YAML ({str(exc).splitlines()[0]})") \
-                from None
+            raise InvalidInputError(
+                f"{name}: not valid YAML ({str(exc).splitlines()[0]})"
+            ) from None
     if not isinstance(doc, dict):
         raise InvalidInputError(f"{name}: expected a mapping with 'points' or 'joints'")
     keys = [k for k in ("points", "joints") if k in doc]
     if len(keys) != 1:
-        raise InvalidInputError(f"{name}: give exactly one of 'points' (tool positions, m) or "
-                                "'joints' (joint angles, rad)")
+        raise InvalidInputError(
+            f"{name}: give exactly one of 'points' (tool positions, m) or "
+            "'joints' (joint angles, rad)"
+        )
     rows = doc[keys[0]]
     if not isinstance(rows, list):
         raise InvalidInputError(f"{name}: '{keys[0]}' must be a list of waypoints")
     columns = doc.get("joint_names")
     if columns is not None:
-        if keys[0] != "joints" or not isinstance(columns, list) or \
-                not all(isinstance(c, str) for c in columns):
-            raise InvalidInputError(f"{name}: 'joint_names' must be a list of names, beside "
-                                    "'joints'")
+        if (
+            keys[0] != "joints"
+            or not isinstance(columns, list)
+            or not all(isinstance(c, str) for c in columns)
+        ):
+            raise InvalidInputError(
+                f"{name}: 'joint_names' must be a list of names, beside 'joints'"
+            )
         if rows and isinstance(rows[0], list) and len(rows[0]) != len(columns):
-            raise InvalidInputError(f"{name}: {len(columns)} joint_names, but waypoint 0 has "
-                                    f"{len(rows[0])} values")
+            raise InvalidInputError(
+                f"{name}: {len(columns)} joint_names, but waypoint 0 has {len(rows[0])} values"
+            )
     return rows, "position" if keys[0] == "points" else "joint", columns
 
 
@@ -365,13 +418,15 @@ def _parse_csv(text: str, name: str):
     rows = []
     for i, r in enumerate(reader[1:], start=2):
         if len(r) != len(header):
-            raise InvalidInputError(f"{name}: line {i} has {len(r)} values, the header "
-                                    f"has {len(header)}")
+            raise InvalidInputError(
+                f"{name}: line {i} has {len(r)} values, the header has {len(header)}"
+            )
         try:
             rows.append([float(v) for v in r])
         except ValueError:
-            raise InvalidInputError(f"{name}: line {i} holds a value that is not a number") \
-                from None
+            raise InvalidInputError(
+                f"{name}: line {i} holds a value that is not a number"
+            ) from None
     return rows, kind, columns
 
 
@@ -381,8 +436,11 @@ def waypoints_text(W, kind: str, joint_names=None) -> str:
     key = "points" if kind == "position" else "joints"
     unit = "tool positions, m" if kind == "position" else "joint values, rad or m"
     rows = ",\n  ".join("[" + ", ".join(repr(float(v)) for v in row) + "]" for row in W)
-    names = "" if kind == "position" or joint_names is None else \
-        "joint_names: [" + ", ".join(json.dumps(n) for n in joint_names) + "]\n"
+    names = (
+        ""
+        if kind == "position" or joint_names is None
+        else "joint_names: [" + ", ".join(json.dumps(n) for n in joint_names) + "]\n"
+    )
     return f"# webviz waypoints ({unit})\n{names}{key}: [\n  {rows}]\n"
 
 

@@ -108,15 +108,21 @@ class Target:
             return cls.held(pp, rotations[0])
         h = np.diff(times)
         # angle(t) on segment s = theta_s * smoothstep7((t - t_s) / h_s), in powers of t - t_s
-        coef = np.array([[th * _SMOOTH[j] / hs**j for j in range(8)]
-                         for (_, th), hs in zip(turns, h)])
+        coef = np.array(
+            [[th * _SMOOTH[j] / hs**j for j in range(8)] for (_, th), hs in zip(turns, h)]
+        )
         angle = PiecewisePoly(times, coef[:, :, None])
         pp = with_breakpoints(pp, times)
         angle = with_breakpoints(angle, pp.x)
         mid = 0.5 * (pp.x[:-1] + pp.x[1:])
         seg = np.clip(np.searchsorted(times, mid, side="right") - 1, 0, len(h) - 1)
-        return cls(pp, np.asarray(rotations[:-1], dtype=float),
-                   np.array([axis for axis, _ in turns]), angle, seg)
+        return cls(
+            pp,
+            np.asarray(rotations[:-1], dtype=float),
+            np.array([axis for axis, _ in turns]),
+            angle,
+            seg,
+        )
 
     def jets(self, t: np.ndarray, piece: np.ndarray, K: int):
         """(P (K + 1, n, 3), Rt (K + 1, n, 3, 3)): the target's jets at times t on pieces."""
@@ -137,8 +143,10 @@ class Target:
 
 
 def _vee_skew(M: np.ndarray) -> np.ndarray:
-    return 0.5 * np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
-                           M[..., 1, 0] - M[..., 0, 1]], axis=-1)
+    return 0.5 * np.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]],
+        axis=-1,
+    )
 
 
 class Follower:
@@ -225,8 +233,7 @@ class Follower:
                 try:
                     dq = np.linalg.solve(A, G[..., None])[..., 0]
                 except np.linalg.LinAlgError:
-                    dq = np.stack([np.linalg.lstsq(a, g, rcond=None)[0]
-                                   for a, g in zip(A, G)])
+                    dq = np.stack([np.linalg.lstsq(a, g, rcond=None)[0] for a, g in zip(A, G)])
             q[active] -= dq
             small = np.abs(dq).max(axis=1) <= NEWTON_TOL
             done = small & (np.abs(G).max(axis=1) <= 1e-9)
@@ -255,8 +262,9 @@ class Follower:
             w = _vee_skew(E)
             u = J.cauchy(np.matmul, z, R)  # row vectors z_i^T R = (R^T z_i)^T, (.., dof, 3)
             tr = np.trace(E, axis1=-2, axis2=-1)
-            D = 0.5 * (J.cauchy(np.multiply, tr[..., None, None], u)
-                       - J.cauchy(np.matmul, u, E))  # u^T E = (E^T u)^T
+            D = 0.5 * (
+                J.cauchy(np.multiply, tr[..., None, None], u) - J.cauchy(np.matmul, u, E)
+            )  # u^T E = (E^T u)^T
             D = np.where(prism, 0.0, D)
             parts.append(w @ self.S0)
             rows.append(np.einsum("im,...ki->...mk", self.S0, D))
@@ -269,8 +277,7 @@ class Follower:
             rows.append(A)
         return np.concatenate(parts, axis=-1), np.concatenate(rows, axis=-2)
 
-    def jets(self, t: np.ndarray, piece: np.ndarray, q: np.ndarray, K: int,
-             heights: bool = False):
+    def jets(self, t: np.ndarray, piece: np.ndarray, q: np.ndarray, K: int, heights: bool = False):
         """Joint jets (K + 1, n, dof) at times t from their values q (n, dof) there (with
         ``heights``: also the moving frames' height jets (K + 1, n, F)): Newton's method on
         power series, exact to order K."""
@@ -335,6 +342,6 @@ def _series_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     x = np.empty_like(b)
     x[0] = np.einsum("nij,nj->ni", inv, b[0])
     for k in range(1, K1):
-        r = b[k] - np.einsum("knij,knj->ni", A[1:k + 1], x[k - 1::-1])
+        r = b[k] - np.einsum("knij,knj->ni", A[1 : k + 1], x[k - 1 :: -1])
         x[k] = np.einsum("nij,nj->ni", inv, r)
     return x

@@ -27,8 +27,22 @@ from .errors import InfeasibleError, InvalidInputError
 from .numeric_ik import ik_numeric
 from .pose import POSE_TOL, RIGID_TOL, IKResult, joints
 
-__all__ = ["BRANCHES", "POSE_TOL", "RIGID_TOL", "IKResult", "ToolTarget", "dh_fk", "dh_frames",
-           "fk", "ik", "ik_numeric", "jacobian", "resolved_rate", "tool_pose", "tool_target"]
+__all__ = [
+    "BRANCHES",
+    "POSE_TOL",
+    "RIGID_TOL",
+    "IKResult",
+    "ToolTarget",
+    "dh_fk",
+    "dh_frames",
+    "fk",
+    "ik",
+    "ik_numeric",
+    "jacobian",
+    "resolved_rate",
+    "tool_pose",
+    "tool_target",
+]
 
 
 def fk(arm, q) -> np.ndarray:
@@ -59,7 +73,8 @@ def ik(arm, T, *, tol: float = POSE_TOL) -> np.ndarray:
     if arm.family is None:
         raise InvalidInputError(
             f"{arm.name} has no analytic IK (only the seed's 5-DOF arm family has one); use "
-            "webviz.ik_numeric(arm, T), which solves any chain")
+            "webviz.ik_numeric(arm, T), which solves any chain"
+        )
     return arm5.ik(arm, T, tol=tol)
 
 
@@ -92,4 +107,5 @@ def resolved_rate(arm, q, twist, *, damping: float = 1e-3) -> np.ndarray:
     except np.linalg.LinAlgError:
         raise InfeasibleError(
             "the Jacobian is singular at this configuration (the arm is at a singularity): "
-            "no joint velocity gives this tool velocity; use damping > 0") from None
+            "no joint velocity gives this tool velocity; use damping > 0"
+        ) from None

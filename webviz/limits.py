@@ -53,16 +53,21 @@ class Limits:
 
 def per_axis(name: str, value, dim: int) -> np.ndarray:
     """A limit as a read-only (dim,) array of floats within LIMIT_RANGE, or InvalidInputError."""
-    if isinstance(value, np.ndarray) and value.dtype == float and value.shape == (dim,) \
-            and not value.flags.writeable:
+    if (
+        isinstance(value, np.ndarray)
+        and value.dtype == float
+        and value.shape == (dim,)
+        and not value.flags.writeable
+    ):
         arr = value  # already validated (the arm's own limits)
     else:
         arr = finite_array(name, value)
         if arr.ndim == 0:
             arr = np.full(dim, float(arr))
         elif arr.shape != (dim,):
-            raise InvalidInputError(f"{name} must be one number or {dim} (one per axis), "
-                                    f"got {arr.size}")
+            raise InvalidInputError(
+                f"{name} must be one number or {dim} (one per axis), got {arr.size}"
+            )
         arr = arr.copy()
         arr.setflags(write=False)
     lo, hi = LIMIT_RANGE
@@ -71,8 +76,9 @@ def per_axis(name: str, value, dim: int) -> np.ndarray:
         i = int(np.argmax(bad))
         if arr[i] <= 0:
             raise InvalidInputError(f"{name}[{i}] = {arr[i]} must be > 0")
-        raise InvalidInputError(f"{name}[{i}] = {arr[i]:g} is outside the supported range "
-                                f"[{lo:g}, {hi:g}]")
+        raise InvalidInputError(
+            f"{name}[{i}] = {arr[i]:g} is outside the supported range [{lo:g}, {hi:g}]"
+        )
     return arr
 
 
@@ -84,7 +90,8 @@ class ResolvedLimits:
 
     def __eq__(self, other) -> bool:
         return isinstance(other, ResolvedLimits) and all(
-            np.array_equal(getattr(self, f), getattr(other, f)) for f in QUANTITIES)
+            np.array_equal(getattr(self, f), getattr(other, f)) for f in QUANTITIES
+        )
 
     def __getitem__(self, order: int) -> np.ndarray:
         """The limit on the derivative of this order: 1 vel, 2 acc, 3 jerk."""
@@ -111,8 +118,9 @@ def as_limits(name: str, value) -> Limits:
     if isinstance(value, dict):
         unknown = set(value) - set(QUANTITIES)
         if unknown:
-            raise InvalidInputError(f"{name} has unknown key(s) {sorted(unknown)}; "
-                                    "use vel, acc, jerk")
+            raise InvalidInputError(
+                f"{name} has unknown key(s) {sorted(unknown)}; use vel, acc, jerk"
+            )
         return Limits(**value)
     if not isinstance(value, Limits):
         raise InvalidInputError(f"{name} must be a webviz.Limits, got {type(value).__name__}")

@@ -31,7 +31,7 @@ def resolve(arm, filename: str) -> Path | None:
 def _candidates(arm, filename: str) -> list[Path]:
     here = Path(arm.urdf_path).parent
     if filename.startswith("package://"):
-        package, _, rest = filename[len("package://"):].partition("/")
+        package, _, rest = filename[len("package://") :].partition("/")
         out = []
         if package in arm.packages:
             base = Path(arm.packages[package])
@@ -42,7 +42,7 @@ def _candidates(arm, filename: str) -> list[Path]:
             out.append(parent / package / rest)
         return out
     if filename.startswith("file://"):
-        return [Path(filename[len("file://"):])]
+        return [Path(filename[len("file://") :])]
     path = Path(filename)
     return [path if path.is_absolute() else here / path]
 
@@ -68,36 +68,59 @@ def display_model(arm):
         found = resolve(arm, fname)
         return str(found) if found is not None else fname
 
-    bare = yourdfpy.URDF.load(str(arm.urdf_path), load_meshes=False, build_scene_graph=False,
-                              build_collision_scene_graph=False, load_collision_meshes=False)
+    bare = yourdfpy.URDF.load(
+        str(arm.urdf_path),
+        load_meshes=False,
+        build_scene_graph=False,
+        build_collision_scene_graph=False,
+        load_collision_meshes=False,
+    )
     robot = bare.robot
     files = mesh_files(arm, robot)
-    missing = {(link, name) for link, kind, name, path in files
-               if kind == "visual" and path is None}
+    missing = {
+        (link, name) for link, kind, name, path in files if kind == "visual" and path is None
+    }
     replaced = []
     for link in robot.links:
-        gone = [v for v in link.visuals if v.geometry is not None and v.geometry.mesh is not None
-                and (link.name, v.geometry.mesh.filename) in missing]
+        gone = [
+            v
+            for v in link.visuals
+            if v.geometry is not None
+            and v.geometry.mesh is not None
+            and (link.name, v.geometry.mesh.filename) in missing
+        ]
         if not gone:
             continue
-        stand_in = [c for c in link.collisions if c.geometry is not None and (
-            c.geometry.mesh is None or resolve(arm, c.geometry.mesh.filename) is not None)]
+        stand_in = [
+            c
+            for c in link.collisions
+            if c.geometry is not None
+            and (c.geometry.mesh is None or resolve(arm, c.geometry.mesh.filename) is not None)
+        ]
         if not stand_in:
             name = gone[0].geometry.mesh.filename
             tried = ", ".join(str(p) for p in _candidates(arm, name)[:3])
             raise InvalidInputError(
                 f"{arm.name}: the mesh {name!r} of link '{link.name}' is missing (looked "
                 f"in {tried}); give its package's directory (--package-dir NAME=PATH) or "
-                "install the package")
+                "install the package"
+            )
         link.visuals = [v for v in link.visuals if v not in gone] + [
-            yourdfpy.Visual(name=c.name, origin=c.origin, geometry=c.geometry)
-            for c in stand_in]
+            yourdfpy.Visual(name=c.name, origin=c.origin, geometry=c.geometry) for c in stand_in
+        ]
         replaced.append(link.name)
-    model = yourdfpy.URDF(robot=robot, build_scene_graph=True, load_meshes=True,
-                          build_collision_scene_graph=False, load_collision_meshes=False,
-                          filename_handler=handler)
+    model = yourdfpy.URDF(
+        robot=robot,
+        build_scene_graph=True,
+        load_meshes=True,
+        build_collision_scene_graph=False,
+        load_collision_meshes=False,
+        filename_handler=handler,
+    )
     note = ""
     if replaced:
-        note = (f"visual meshes missing for {', '.join(replaced)}: drawn with their collision "
-                "geometry instead")
+        note = (
+            f"visual meshes missing for {', '.join(replaced)}: drawn with their collision "
+            "geometry instead"
+        )
     return model, note

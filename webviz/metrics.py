@@ -95,9 +95,18 @@ def metrics(traj: Trajectory) -> Metrics:
             value, when = np.abs(data)[i, np.arange(D)], traj.t[i]
             jumps = np.zeros((0, 3))
             for d in np.nonzero(value > limit * (1 + RTOL))[0]:
-                sampled.append(Violation(name, traj.axis_names[d], int(d), float(when[d]),
-                                         float(when[d]), float(when[d]), float(value[d]),
-                                         float(limit[d])))
+                sampled.append(
+                    Violation(
+                        name,
+                        traj.axis_names[d],
+                        int(d),
+                        float(when[d]),
+                        float(when[d]),
+                        float(when[d]),
+                        float(value[d]),
+                        float(limit[d]),
+                    )
+                )
         peak[name], peak_time[name] = value, when
         percent[name] = 100.0 * value / limit
         imp = np.zeros(D, dtype=bool)
@@ -124,8 +133,18 @@ def metrics(traj: Trajectory) -> Metrics:
             joint_peak[name] = value
             joint_percent[name] = 100.0 * value / lim
     violations = verdict.violations if verdict is not None else sort_violations(sampled)
-    return Metrics(traj.duration, traj.axis_names, peak, peak_time, percent, impulsive,
-                   tuple(violations), max(continuity, 0), joint_peak, joint_percent)
+    return Metrics(
+        traj.duration,
+        traj.axis_names,
+        peak,
+        peak_time,
+        percent,
+        impulsive,
+        tuple(violations),
+        max(continuity, 0),
+        joint_peak,
+        joint_percent,
+    )
 
 
 # ----------------------------------------------------------------------------- smoothness
@@ -167,7 +186,7 @@ def dimensionless_jerk(speed, fs: float) -> float:
     if peak == 0:
         return 0.0
     d2 = np.diff(v, 2) / dt**2
-    return float(-(len(v) * dt) ** 3 / peak**2 * np.sum(d2**2) * dt)
+    return float(-((len(v) * dt) ** 3) / peak**2 * np.sum(d2**2) * dt)
 
 
 def log_dimensionless_jerk(speed, fs: float) -> float:
@@ -190,7 +209,7 @@ def sparc(speed, fs: float, padlevel: int = 4, fc: float = 10.0, amp_th: float =
     below = f <= fc
     f, mag = f[below], mag[below]
     above = np.nonzero(mag >= amp_th)[0]
-    f, mag = f[above[0]:above[-1] + 1], mag[above[0]:above[-1] + 1]
+    f, mag = f[above[0] : above[-1] + 1], mag[above[0] : above[-1] + 1]
     if len(f) < 2:
         return 0.0
     return float(-np.sum(np.hypot(np.diff(f) / (f[-1] - f[0]), np.diff(mag))))

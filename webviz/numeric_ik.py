@@ -56,7 +56,8 @@ def _target(T, position_only: bool):
         elif target.shape != (3,):
             raise InvalidInputError(
                 f"T must be a pose (4, 4) or a position (3,) when position_only=True, "
-                f"got shape {target.shape}")
+                f"got shape {target.shape}"
+            )
         return target, None
     T = pose(T)
     if T.shape != (4, 4):
@@ -113,9 +114,18 @@ def into_limits(q: list, lo: list, hi: list, turn: list) -> list:
     return out
 
 
-def ik_numeric(arm, T, q0=None, position_only: bool = False, *, tol: float = 1e-9,
-               max_iterations: int = 60, restarts: int = 100, seed: int = 0,
-               model=None) -> IKResult:
+def ik_numeric(
+    arm,
+    T,
+    q0=None,
+    position_only: bool = False,
+    *,
+    tol: float = 1e-9,
+    max_iterations: int = 60,
+    restarts: int = 100,
+    seed: int = 0,
+    model=None,
+) -> IKResult:
     """Numerical IK of one pose ``T`` (4, 4), or with ``position_only=True`` of a pose or a
     tool position (3,). See the module docstring for what is solved and how.
 
@@ -162,8 +172,9 @@ def ik_numeric(arm, T, q0=None, position_only: bool = False, *, tol: float = 1e-
         else:
             rng = rng or np.random.default_rng(seed)
             q = rng.uniform(draw_lo, draw_hi).tolist()
-        q, err, pos_err, rot_err, merit, n = _lm(model, q, target_l, Rt_l, 1.0, lo, hi, turn,
-                                                 tol, max_iterations)
+        q, err, pos_err, rot_err, merit, n = _lm(
+            model, q, target_l, Rt_l, 1.0, lo, hi, turn, tol, max_iterations
+        )
         total += n
         if err <= tol:  # the whole target, exactly
             found = (q, err, pos_err, rot_err)
@@ -178,7 +189,8 @@ def ik_numeric(arm, T, q0=None, position_only: bool = False, *, tol: float = 1e-
             ends = [qe for _, qe in sorted(pool, key=lambda x: x[0])[:NEAREST_FROM]]
             for qn in starts[:NEAREST_FROM] + ends:
                 qn, ok, p_n, r_n, stat, n = _nearest_orientation(
-                    model, qn, target_l, Rt_l, lo, hi, turn, tol, max_iterations)
+                    model, qn, target_l, Rt_l, lo, hi, turn, tol, max_iterations
+                )
                 total += n
                 if ok and (found is None or r_n < found[3]):
                     found = (qn, max(p_n, stat), p_n, r_n)
@@ -188,13 +200,20 @@ def ik_numeric(arm, T, q0=None, position_only: bool = False, *, tol: float = 1e-
     if converged and reference is not None and redundant:
         q, total = _nearest_to(model, q, reference, target_l, Rt_l, lo, hi, turn, tol, total)
         _, err, pos_err, rot_err, _, _ = _residual(model, q, target_l, Rt_l, 1.0)
-    what = ("position" if Rt is None else "pose" if full else
-            "position and the nearest orientation")
+    what = "position" if Rt is None else "pose" if full else "position and the nearest orientation"
     q = np.array(q)
     q.setflags(write=False)
-    return IKResult(q=q, converged=bool(converged), iterations=total, error=err,
-                    position_error=pos_err, orientation_error=rot_err, restarts=attempt, tol=tol,
-                    solved=what)
+    return IKResult(
+        q=q,
+        converged=bool(converged),
+        iterations=total,
+        error=err,
+        position_error=pos_err,
+        orientation_error=rot_err,
+        restarts=attempt,
+        tol=tol,
+        solved=what,
+    )
 
 
 def _residual(model, q, target, Rt, w):
@@ -213,8 +232,7 @@ def _residual(model, q, target, Rt, w):
     if w != 1.0:
         r0, r1, r2 = w * r0, w * r1, w * r2
         cols = [(c[0], c[1], c[2], w * c[3], w * c[4], w * c[5]) for c in cols]
-    return (e0, e1, e2, r0, r1, r2), max(pos_err, rot_err), pos_err, rot_err, cols, \
-        pp + w * w * rr
+    return (e0, e1, e2, r0, r1, r2), max(pos_err, rot_err), pos_err, rot_err, cols, pp + w * w * rr
 
 
 def _lm(model, q, target, Rt, w, lo, hi, turn, tol, max_iterations):
@@ -234,10 +252,27 @@ def _lm(model, q, target, Rt, w, lo, hi, turn, tol, max_iterations):
                 break  # too slow to be heading for a solution: restart
             checkpoint = merit
         if rows == 6:
-            A = [[ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2] + ci[3] * cj[3]
-                  + ci[4] * cj[4] + ci[5] * cj[5] for cj in cols] for ci in cols]
-            g = [ci[0] * e[0] + ci[1] * e[1] + ci[2] * e[2] + ci[3] * e[3]
-                 + ci[4] * e[4] + ci[5] * e[5] for ci in cols]
+            A = [
+                [
+                    ci[0] * cj[0]
+                    + ci[1] * cj[1]
+                    + ci[2] * cj[2]
+                    + ci[3] * cj[3]
+                    + ci[4] * cj[4]
+                    + ci[5] * cj[5]
+                    for cj in cols
+                ]
+                for ci in cols
+            ]
+            g = [
+                ci[0] * e[0]
+                + ci[1] * e[1]
+                + ci[2] * e[2]
+                + ci[3] * e[3]
+                + ci[4] * e[4]
+                + ci[5] * e[5]
+                for ci in cols
+            ]
         else:
             A = [[ci[0] * cj[0] + ci[1] * cj[1] + ci[2] * cj[2] for cj in cols] for ci in cols]
             g = [ci[0] * e[0] + ci[1] * e[1] + ci[2] * e[2] for ci in cols]
@@ -246,8 +281,11 @@ def _lm(model, q, target, Rt, w, lo, hi, turn, tol, max_iterations):
             A[i][i] += lam * scale
         dq = solve_spd([row[:] for row in A], g[:])
         # a joint held at a limit the step pushes against stays there: solve without it
-        blocked = [i for i in range(dof) if not turn[i] and (
-            (dq[i] < 0 and q[i] <= lo[i]) or (dq[i] > 0 and q[i] >= hi[i]))]
+        blocked = [
+            i
+            for i in range(dof)
+            if not turn[i] and ((dq[i] < 0 and q[i] <= lo[i]) or (dq[i] > 0 and q[i] >= hi[i]))
+        ]
         if blocked:
             for i in blocked:
                 for j in range(dof):
@@ -279,8 +317,7 @@ def _nearest_orientation(model, q, target, Rt, lo, hi, turn, tol, max_iterations
     the position is reached and the rotation angle is stationary along every motion of the
     free joints (those not held at a limit) that keeps the position (to tol)."""
     q, _, _, _, _, n = _lm(model, q, target, None, 1.0, lo, hi, turn, tol, max_iterations)
-    q, _, _, _, _, m = _lm(model, q, target, Rt, NEAREST_WEIGHT, lo, hi, turn, 0.0,
-                           max_iterations)
+    q, _, _, _, _, m = _lm(model, q, target, Rt, NEAREST_WEIGHT, lo, hi, turn, 0.0, max_iterations)
     n += m
     target_a = np.array(target)
     lo_a, hi_a, turn_a = np.array(lo), np.array(hi), np.array(turn)

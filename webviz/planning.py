@@ -51,10 +51,22 @@ DURATION_RANGE = (1e-6, 1e6)  # s: given durations and the motions planned must 
 MIN_SEGMENT = 1e-9  # consecutive waypoints closer than this (rad or m, on every axis) are refused
 KINDS = ("joint", "position")
 CHECKED = {
-    "joint": ("the planned limits", "joint range", "joint speed", "joint acceleration and "
-              "jerk where given", "the ground"),
-    "task": ("the planned limits", "reach", "singularities", "joint range", "joint speed",
-             "joint acceleration and jerk where given", "the ground"),
+    "joint": (
+        "the planned limits",
+        "joint range",
+        "joint speed",
+        "joint acceleration and jerk where given",
+        "the ground",
+    ),
+    "task": (
+        "the planned limits",
+        "reach",
+        "singularities",
+        "joint range",
+        "joint speed",
+        "joint acceleration and jerk where given",
+        "the ground",
+    ),
 }
 
 
@@ -75,8 +87,9 @@ def _duration(duration) -> float | None:
         raise InvalidInputError(f"duration = {d} must be > 0 (seconds)")
     lo, hi = DURATION_RANGE
     if not lo <= d <= hi:
-        raise InvalidInputError(f"duration = {d:g} s is outside the supported range "
-                                f"[{lo:g}, {hi:g}] s")
+        raise InvalidInputError(
+            f"duration = {d:g} s is outside the supported range [{lo:g}, {hi:g}] s"
+        )
     return d
 
 
@@ -108,8 +121,9 @@ def _default_joint_limits(arm: Arm, dim: int):
 def _waypoints(waypoints, kind, arm: Arm) -> tuple[np.ndarray, str]:
     W = finite_array("waypoints", waypoints)
     if W.ndim != 2:
-        raise InvalidInputError(f"waypoints must be a (K, D) array, one row per waypoint; "
-                                f"got shape {W.shape}")
+        raise InvalidInputError(
+            f"waypoints must be a (K, D) array, one row per waypoint; got shape {W.shape}"
+        )
     if len(W) < 2:
         raise InvalidInputError(f"need at least 2 waypoints, got {len(W)}")
     D = W.shape[1]
@@ -121,7 +135,8 @@ def _waypoints(waypoints, kind, arm: Arm) -> tuple[np.ndarray, str]:
         else:
             raise InvalidInputError(
                 f"waypoints have {D} columns: give 3 (tool x, y, z in m) or {arm.dof} "
-                f"(one value per joint of {arm.name})")
+                f"(one value per joint of {arm.name})"
+            )
     kind = choice("kind", kind, KINDS)
     want = arm.dof if kind == "joint" else 3
     if D != want:
@@ -133,7 +148,8 @@ def _waypoints(waypoints, kind, arm: Arm) -> tuple[np.ndarray, str]:
             k, j = np.argwhere(bad)[0]
             raise InvalidInputError(
                 f"waypoints[{k}, {j}] = {W[k, j]:.6g} {arm.units(0)[j]} is outside "
-                f"{arm.joint_names[j]}'s limits [{lo[j]:.6g}, {hi[j]:.6g}]")
+                f"{arm.joint_names[j]}'s limits [{lo[j]:.6g}, {hi[j]:.6g}]"
+            )
     return W, kind
 
 
@@ -143,13 +159,15 @@ def _check_segments(W: np.ndarray, unit: str) -> None:
     if same.any():
         k = int(np.argmax(same)) + 1
         raise InvalidInputError(
-            f"waypoints[{k}] repeats waypoints[{k - 1}]: a zero-length segment; remove it")
+            f"waypoints[{k}] repeats waypoints[{k - 1}]: a zero-length segment; remove it"
+        )
     near = step < MIN_SEGMENT
     if near.any():
         k = int(np.argmax(near)) + 1
         raise InvalidInputError(
             f"waypoints[{k}] is {step[k - 1]:.3g} {unit} from waypoints[{k - 1}], closer than "
-            f"{MIN_SEGMENT:g} {unit}: merge or remove one of them")
+            f"{MIN_SEGMENT:g} {unit}: merge or remove one of them"
+        )
 
 
 def _options(law, given: dict) -> dict:
@@ -161,8 +179,10 @@ def _options(law, given: dict) -> dict:
             owners = [m for m, other in LAWS.items() if other.option(name) is not None]
             takes = ", ".join(o.name for o in law.options) or "none"
             if owners:
-                raise InvalidInputError(f"{name} is not an option of {law.name} (it takes: "
-                                        f"{takes}); {name} belongs to {', '.join(owners)}")
+                raise InvalidInputError(
+                    f"{name} is not an option of {law.name} (it takes: "
+                    f"{takes}); {name} belongs to {', '.join(owners)}"
+                )
             raise InvalidInputError(f"plan() has no argument {name!r}")
         if value is not None:
             out[name] = option.validate(value)
@@ -179,7 +199,8 @@ def _boundary(law, given: dict, dim: int) -> dict:
         if key not in law.boundary:
             takes = ", ".join(law.boundary) if law.boundary else "none"
             raise InvalidInputError(
-                f"{key} is not a boundary condition of {law.name} (it takes: {takes})")
+                f"{key} is not a boundary condition of {law.name} (it takes: {takes})"
+            )
         arr = finite_array(key, value)
         if arr.ndim == 0:
             arr = np.full(dim, float(arr))
@@ -192,8 +213,10 @@ def _boundary(law, given: dict, dim: int) -> dict:
 def _check_duration(total: float) -> None:
     lo, hi = DURATION_RANGE
     if not lo <= total <= hi:
-        raise InfeasibleError(f"the motion would take {total:.3g} s, outside the supported "
-                              f"range [{lo:g}, {hi:g}] s: change the limits or the waypoints")
+        raise InfeasibleError(
+            f"the motion would take {total:.3g} s, outside the supported "
+            f"range [{lo:g}, {hi:g}] s: change the limits or the waypoints"
+        )
 
 
 # ----------------------------------------------------------------------------- plan
@@ -215,7 +238,12 @@ def plan(
     q_start=None,
     joint_limits: Limits | dict | None = None,
     on_violation: str = "raise",
-    v0=None, v1=None, a0=None, a1=None, j0=None, j1=None,
+    v0=None,
+    v1=None,
+    a0=None,
+    a1=None,
+    j0=None,
+    j1=None,
     **options,
 ) -> Trajectory:
     """Plan a trajectory through ``waypoints`` (K, D), K >= 2, with the law named ``method``.
@@ -240,15 +268,18 @@ def plan(
     if arm is None:
         arm = default_arm()
     elif not isinstance(arm, Arm):
-        raise InvalidInputError(f"arm must be a webviz.Arm (from webviz.load_arm), got "
-                                f"{type(arm).__name__} {arm!r}")
+        raise InvalidInputError(
+            f"arm must be a webviz.Arm (from webviz.load_arm), got {type(arm).__name__} {arm!r}"
+        )
     W, kind = _waypoints(waypoints, kind, arm)
     via = law.vias[0] if via is None else choice("via", via, ("stop", "pass"))
     if via not in law.vias:
-        other = {"stop": "it passes through its waypoints",
-                 "pass": "it stops at every waypoint"}[via]
-        raise InvalidInputError(f"via = {via!r} is not offered by {law.name} ({other}); "
-                                f"use via={law.vias[0]!r}")
+        other = {"stop": "it passes through its waypoints", "pass": "it stops at every waypoint"}[
+            via
+        ]
+        raise InvalidInputError(
+            f"via = {via!r} is not offered by {law.name} ({other}); use via={law.vias[0]!r}"
+        )
     roll = None if roll is None else number("roll", roll, "radians")
     pitch = None if pitch is None else number("pitch", pitch, "radians")
     if q_start is not None:
@@ -256,8 +287,11 @@ def plan(
         if q_start.shape != (arm.dof,):
             raise InvalidInputError(f"q_start must have shape ({arm.dof},)")
     law_options = _options(law, options)
-    robot = _default_robot(arm) if joint_limits is None else \
-        robot_limits(joint_limits, arm.vel_limits, arm.dof)
+    robot = (
+        _default_robot(arm)
+        if joint_limits is None
+        else robot_limits(joint_limits, arm.vel_limits, arm.dof)
+    )
 
     robot_of = robots_api.of(arm)
     extra = {}
@@ -277,16 +311,16 @@ def plan(
         resolved = _limits(limits, dim, space, arm)
         if space == "joint":
             resolved = resolved.minimum(robot)  # the robot's own limits bound the law too
-    boundary = _boundary(law, {"v0": v0, "v1": v1, "a0": a0, "a1": a1, "j0": j0, "j1": j1},
-                         dim)
+    boundary = _boundary(law, {"v0": v0, "v1": v1, "a0": a0, "a1": a1, "j0": j0, "j1": j1}, dim)
 
     pp, times, info = law.build(LawInput(W, duration, resolved, via, boundary, law_options))
     _check_duration(float(pp.x[-1]))
     limiting = info.get("active", ())
     if space == "joint":
         monotone = via in law.monotone and not boundary
-        vio = rate_violations(pp, rate_checks(law, duration, resolved, robot), axis_names,
-                              arm.units)
+        vio = rate_violations(
+            pp, rate_checks(law, duration, resolved, robot), axis_names, arm.units
+        )
         vio += impulses(pp, robot, axis_names, arm.units)
         vio += robot_of.joint_space(arm, pp, W if monotone else None)
         verdict = Verdict(sort_violations(vio), {}, robot, CHECKED["joint"])
@@ -304,11 +338,15 @@ def plan(
             times = times * k
             limiting = tuple((t0 * k, t1 * k, what, axis) for t0, t1, what, axis in limiting)
             _check_duration(float(pp.x[-1]))
-        planned = rate_violations(pp, rate_checks(law, duration, resolved), axis_names,
-                                  lambda nu: UNITS["task"][nu])
-        verdict = Verdict(sort_violations(planned + found.violations(k)),
-                          {q: (p[0] / k ** (QUANTITIES.index(q) + 1), p[1] * k)
-                           for q, p in peaks.items()}, robot, CHECKED["task"])
+        planned = rate_violations(
+            pp, rate_checks(law, duration, resolved), axis_names, lambda nu: UNITS["task"][nu]
+        )
+        verdict = Verdict(
+            sort_violations(planned + found.violations(k)),
+            {q: (p[0] / k ** (QUANTITIES.index(q) + 1), p[1] * k) for q, p in peaks.items()},
+            robot,
+            CHECKED["task"],
+        )
         extra.update(found.extra)
     total = float(pp.x[-1]) if duration is None else duration
     t = np.arange(samples) * (total / (samples - 1))
@@ -319,12 +357,28 @@ def plan(
     else:
         q, qd, qdd, qddd = found.sample(t, k)
     traj = Trajectory(
-        t=frozen(t), pos=frozen(pos), vel=frozen(vel), acc=frozen(acc), jerk=frozen(jerk),
-        axis_names=tuple(axis_names), method=law.name, space=space, duration=total,
-        limits=resolved, waypoints=frozen(W), via=via, waypoint_times=frozen(times),
-        joint_names=arm.joint_names, q=frozen(q), q_vel=frozen(qd), q_acc=frozen(qdd),
-        q_jerk=frozen(qddd), options={**law_options, **extra, "duration": duration}, law=pp,
-        arm=arm, verdict=verdict,
+        t=frozen(t),
+        pos=frozen(pos),
+        vel=frozen(vel),
+        acc=frozen(acc),
+        jerk=frozen(jerk),
+        axis_names=tuple(axis_names),
+        method=law.name,
+        space=space,
+        duration=total,
+        limits=resolved,
+        waypoints=frozen(W),
+        via=via,
+        waypoint_times=frozen(times),
+        joint_names=arm.joint_names,
+        q=frozen(q),
+        q_vel=frozen(qd),
+        q_acc=frozen(qdd),
+        q_jerk=frozen(qddd),
+        options={**law_options, **extra, "duration": duration},
+        law=pp,
+        arm=arm,
+        verdict=verdict,
         limiting=tuple((t0, t1, what, axis_names[k]) for t0, t1, what, k in limiting),
     )
     if verdict.violations and on_violation == "raise":
@@ -336,5 +390,8 @@ def limit_error(traj: Trajectory) -> LimitError:
     """The LimitError of a trajectory with violations: the first, and how many in all."""
     vio = traj.verdict.violations
     count = f"{len(vio)} violation{'s' if len(vio) > 1 else ''} in all"
-    return LimitError(f"{vio[0].describe()} ({count}; on_violation='report' returns the "
-                      "trajectory with them)", vio, traj)
+    return LimitError(
+        f"{vio[0].describe()} ({count}; on_violation='report' returns the trajectory with them)",
+        vio,
+        traj,
+    )

@@ -31,13 +31,16 @@ def pose(T, name: str = "T") -> np.ndarray:
         (x0, x1, x2, _), (y0, y1, y2, _), (z0, z1, z2, _), (b0, b1, b2, b3) = T.tolist()
         bottom = max(abs(b0), abs(b1), abs(b2), abs(b3 - 1.0))
         cols = ((x0, y0, z0), (x1, y1, z1), (x2, y2, z2))
-        ortho = max(abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] - (i == j))
-                    for i, u in enumerate(cols) for j, v in enumerate(cols) if j >= i)
+        ortho = max(
+            abs(u[0] * v[0] + u[1] * v[1] + u[2] * v[2] - (i == j))
+            for i, u in enumerate(cols)
+            for j, v in enumerate(cols)
+            if j >= i
+        )
         det = x2 * (y0 * z1 - z0 * y1) + y2 * (z0 * x1 - x0 * z1) + z2 * (x0 * y1 - y0 * x1)
     else:
         C = np.moveaxis(T.reshape(T.shape[:-2] + (16,)), -1, 0)  # C[4 * row + col]
-        bottom = np.maximum.reduce([np.abs(C[12]), np.abs(C[13]), np.abs(C[14]),
-                                    np.abs(C[15] - 1)])
+        bottom = np.maximum.reduce([np.abs(C[12]), np.abs(C[13]), np.abs(C[14]), np.abs(C[15] - 1)])
         cols = [(C[j], C[4 + j], C[8 + j]) for j in range(3)]
         ortho = np.zeros(T.shape[:-2])
         for i in range(3):
@@ -85,7 +88,8 @@ class IKResult:
         if not self.converged:
             raise NotConvergedError(
                 f"numerical IK did not converge: error {self.error:.3g} > tol {self.tol:.3g} "
-                f"after {self.iterations} iterations and {self.restarts} restarts")
+                f"after {self.iterations} iterations and {self.restarts} restarts"
+            )
         return self.q
 
 

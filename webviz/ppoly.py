@@ -98,8 +98,7 @@ class PiecewisePoly:
         i_best = ends.argmax(axis=0)
         cols = np.arange(D)
         peak = ends[i_best, cols]
-        where = self.x[i_best] + np.where(end[i_best, cols] > start[i_best, cols],
-                                          h[i_best], 0.0)
+        where = self.x[i_best] + np.where(end[i_best, cols] > start[i_best, cols], h[i_best], 0.0)
         crit = self.derivative_coefficients(nu + 1)
         if crit.shape[1] < 2:
             return peak, where
@@ -147,7 +146,7 @@ class PiecewisePoly:
         start, end = unit[:, 0, :], unit.sum(axis=1)  # (m, D)
         cols = np.arange(D)
         out = []
-        for sign in ((-1.0,) if which == "min" else (-1.0, 1.0)):  # min as the max of -p
+        for sign in (-1.0,) if which == "min" else (-1.0, 1.0):  # min as the max of -p
             s_start, s_end = sign * start, sign * end
             ends = np.maximum(s_start, s_end)
             i = ends.argmax(axis=0)
@@ -225,8 +224,7 @@ class PiecewisePoly:
         axes = np.concatenate([a_ for _, _, _, a_ in parts])
         excess0 = np.concatenate([sign * bound[a_] for sign, bound, _, a_ in parts])
         hp = h[pieces]
-        roots = (_unit_roots(coef[:, :, None], hp)[:, 0, :] if d1 > 1
-                 else np.zeros((len(pieces), 0)))
+        roots = _unit_roots(coef[:, :, None], hp)[:, 0, :] if d1 > 1 else np.zeros((len(pieces), 0))
         cuts = np.concatenate([np.zeros((len(pieces), 1)), roots, hp[:, None]], axis=1)
         cuts = np.minimum(np.sort(np.where(np.isnan(cuts), np.inf, cuts), axis=1), hp[:, None])
         mids = 0.5 * (cuts[:, :-1] + cuts[:, 1:])
@@ -236,19 +234,27 @@ class PiecewisePoly:
         croot = np.full((len(pieces), max(d1 - 2, 0)), np.nan)
         crit = self.derivative_coefficients(nu + 1) if d1 > 2 else None
         if crit is not None and hit.any():  # the critical points, where a stretch needs them
-            croot[hit] = _unit_roots(crit[pieces[hit], :, axes[hit]][:, :, None],
-                                     hp[hit])[:, 0, :]
+            croot[hit] = _unit_roots(crit[pieces[hit], :, axes[hit]][:, :, None], hp[hit])[:, 0, :]
         raw = dc[pieces, :, axes]  # (n, d + 1): the derivative itself, for the peak
         found = []  # (axis, t0, t1, t_peak, value, excess)
         for i, j in zip(*np.nonzero(inside)):
             a, b = cuts[i, j], cuts[i, j + 1]
-            cand = np.concatenate([[a, b, 0.5 * (a + b)],
-                                   croot[i][(croot[i] >= a) & (croot[i] <= b)]])
+            cand = np.concatenate(
+                [[a, b, 0.5 * (a + b)], croot[i][(croot[i] >= a) & (croot[i] <= b)]]
+            )
             vals = (cand[:, None] ** np.arange(d1)) @ raw[i]
             k = int(np.argmax(side[i] * vals))
             x0 = self.x[pieces[i]]
-            found.append((int(axes[i]), x0 + a, x0 + b, x0 + cand[k], float(vals[k]),
-                          side[i] * vals[k] - excess0[i]))
+            found.append(
+                (
+                    int(axes[i]),
+                    x0 + a,
+                    x0 + b,
+                    x0 + cand[k],
+                    float(vals[k]),
+                    side[i] * vals[k] - excess0[i],
+                )
+            )
         found.sort()
         out, last = [], None
         gap = 1e-12 * max(self.duration, 1e-300)
@@ -380,7 +386,7 @@ def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
             continue
         a = b[rows, : g + 1]
         comp = np.zeros((len(rows), g, g))
-        comp[:, 0, :] = -a[:, g - 1::-1] / a[:, g:g + 1]
+        comp[:, 0, :] = -a[:, g - 1 :: -1] / a[:, g : g + 1]
         if g > 1:
             comp[:, np.arange(1, g), np.arange(g - 1)] = 1.0
         r = np.linalg.eigvals(comp)

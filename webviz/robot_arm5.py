@@ -76,8 +76,10 @@ def _unreachable_point(arm, k: int, p: np.ndarray) -> UnreachableError:
     reach = arm.family.reach
     where = f"waypoints[{k}] = ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) m"
     if dist > reach:
-        return UnreachableError(f"{where} is out of reach: {dist:.3f} m from the shoulder, "
-                                f"the arm reaches {reach:.3f} m")
+        return UnreachableError(
+            f"{where} is out of reach: {dist:.3f} m from the shoulder, "
+            f"the arm reaches {reach:.3f} m"
+        )
     return UnreachableError(f"{where} is unreachable with any tool pitch within the joint limits")
 
 
@@ -89,8 +91,9 @@ def pitch_grid_ik(arm, points: np.ndarray, roll: float = 0.0):
     return grid, ik(arm, tool_pose(P, grid[:, None], roll))
 
 
-def pitch_candidates(arm, points: np.ndarray, pitch: float | None, roll: float,
-                     prefer: float | None = None) -> list:
+def pitch_candidates(
+    arm, points: np.ndarray, pitch: float | None, roll: float, prefer: float | None = None
+) -> list:
     """Pitches to try for tool-position waypoints, best first (see the module docstring);
     ``prefer`` goes first when it reaches every waypoint."""
     if pitch is not None:
@@ -100,7 +103,8 @@ def pitch_candidates(arm, points: np.ndarray, pitch: float | None, roll: float,
             k = int(np.argmin(ok.any(axis=1)))
             raise UnreachableError(
                 f"waypoints[{k}] = ({', '.join(f'{v:.4g}' for v in points[k])}) m is "
-                f"unreachable with pitch {math.degrees(pitch):.1f} deg")
+                f"unreachable with pitch {math.degrees(pitch):.1f} deg"
+            )
         return [pitch]
     grid, S = pitch_grid_ik(arm, points, roll)
     ok = ~np.isnan(S[..., 0])
@@ -112,8 +116,10 @@ def pitch_candidates(arm, points: np.ndarray, pitch: float | None, roll: float,
         if never.any():
             k = int(np.argmax(never))
             raise _unreachable_point(arm, k, points[k])
-        raise UnreachableError("every waypoint is reachable, but no single tool pitch reaches "
-                               "them all; give pitch= explicitly or move a waypoint")
+        raise UnreachableError(
+            "every waypoint is reachable, but no single tool pitch reaches "
+            "them all; give pitch= explicitly or move a waypoint"
+        )
     worst = score.min(axis=1)
     order = [float(grid[i]) for i in np.argsort(-worst, kind="stable") if good[i]]
     if prefer is not None:
@@ -155,8 +161,10 @@ def joint_space(arm, pp: PiecewisePoly, waypoints: np.ndarray | None = None) -> 
     vio = []
     if waypoints is not None:  # inside the limits, as plan() checked: so is every segment
         # a plane angle is a sum of monotone joints: bound it joint by joint
-        q_lo, q_hi = np.minimum(waypoints[:-1], waypoints[1:]), np.maximum(waypoints[:-1],
-                                                                            waypoints[1:])
+        q_lo, q_hi = (
+            np.minimum(waypoints[:-1], waypoints[1:]),
+            np.maximum(waypoints[:-1], waypoints[1:]),
+        )
         up, down = PLANE_SIGNS
         plane = (q_lo @ up + q_hi @ down, q_hi @ up + q_lo @ down)
     else:  # one Bernstein pass bounds the joints (range) and the plane angles (ground)
@@ -172,8 +180,9 @@ def joint_space(arm, pp: PiecewisePoly, waypoints: np.ndarray | None = None) -> 
     def evaluate(t, piece):
         return {"z": frame_heights(arm, pp.taylor(t, piece, 4))}
 
-    ground = Check("ground", "z", 0, np.zeros(len(frames)), np.full(len(frames), np.inf),
-                   np.ones(len(frames)))
+    ground = Check(
+        "ground", "z", 0, np.zeros(len(frames)), np.full(len(frames), np.inf), np.ones(len(frames))
+    )
     cover = Cover(evaluate, pp.x)
     cover.refine([ground])
     return vio + ground_violations(frames, cover.results([ground])[0])
@@ -185,8 +194,7 @@ def joint_space(arm, pp: PiecewisePoly, waypoints: np.ndarray | None = None) -> 
 class _ToolPath:
     """The joints along a task-space law for one tool pitch and one IK branch."""
 
-    def __init__(self, arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int,
-                 order: int):
+    def __init__(self, arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int, order: int):
         self.arm, self.pp, self.pitch, self.roll, self.branch = arm, pp, pitch, roll, branch
         self.order = order
         self.frames: list[int] = []  # the frames whose height needs the IK (see _certify)
@@ -208,7 +216,7 @@ def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
     m, d1, _ = c.shape
     out = np.zeros((m, 2 * d1 - 1, 1))
     for i in range(d1):
-        out[:, i:i + d1, 0] += c[:, i:i + 1, 0] * c[:, :, 0] + c[:, i:i + 1, 1] * c[:, :, 1]
+        out[:, i : i + d1, 0] += c[:, i : i + 1, 0] * c[:, :, 0] + c[:, i : i + 1, 1] * c[:, :, 1]
     return PiecewisePoly(pp.x, out)
 
 
@@ -223,10 +231,13 @@ def _on_axis_check(arm, pp: PiecewisePoly) -> None:
         where = f"t = {t:.4g} s, {_point(p)}"
         joint = arm.joint_names[0]
         if t <= 0.0 or t >= pp.duration:
-            raise SingularityError(f"the tool is on the base axis at {where}: {joint} is "
-                                   "undefined there; move the waypoint off the axis")
-        raise SingularityError(f"the tool crosses the base axis at {where}: {joint} would "
-                               "need unbounded speed")
+            raise SingularityError(
+                f"the tool is on the base axis at {where}: {joint} is "
+                "undefined there; move the waypoint off the axis"
+            )
+        raise SingularityError(
+            f"the tool crosses the base axis at {where}: {joint} would need unbounded speed"
+        )
 
 
 def _point(p) -> str:
@@ -259,8 +270,9 @@ def _candidates(arm, pp, pitches, roll, q_ref, failure: list):
             continue
         angles = np.unwrap(q, axis=0)
         start = angles[:1]
-        angles = angles + 2 * np.pi * np.round(((start - lo) % (2 * np.pi) + lo - start)
-                                               / (2 * np.pi))
+        angles = angles + 2 * np.pi * np.round(
+            ((start - lo) % (2 * np.pi) + lo - start) / (2 * np.pi)
+        )
         valid = np.all((angles >= lo - 1e-9) & (angles <= hi + 1e-9), axis=2)  # (n, 4)
         inside = valid.all(axis=0)
         if not inside.any() and not failure:
@@ -280,11 +292,11 @@ def _unreachable(pp, failure) -> UnreachableError:
     p = pp(np.array([t]))[0]
     return UnreachableError(
         f"the tool path is unreachable at t = {t:.4g} s, position {_point(p)} ({why} with "
-        f"tool pitch {math.degrees(pitch):.1f} deg on every branch)")
+        f"tool pitch {math.degrees(pitch):.1f} deg on every branch)"
+    )
 
 
-def _certify(arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int,
-             robot: dict):
+def _certify(arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int, robot: dict):
     """Check the joints along the path on one branch: None if the tool leaves the arm's reach
     somewhere (with where), else the cover and the checks' results."""
     rates = [(nu, q) for nu, q in enumerate(QUANTITIES, start=1) if robot.get(q) is not None]
@@ -307,8 +319,7 @@ def _certify(arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int,
         rate_checks[q] = Check(q, "q", nu, -lim, lim, lim.copy(), peak=True)
         checks.append(rate_checks[q])
     lo, hi = arm.limits[:, 0], arm.limits[:, 1]
-    position = Check("position", "q", 0, lo, hi, np.maximum(np.abs(lo), np.abs(hi)),
-                     angle=angle)
+    position = Check("position", "q", 0, lo, hi, np.maximum(np.abs(lo), np.abs(hi)), angle=angle)
     cover = Cover(path.evaluate, pp.x)
     # the joints' range needs continuous angles: unwrap first when the models already allow
     # it (then one pass settles everything), else refine them first
@@ -329,7 +340,8 @@ def _certify(arm, pp: PiecewisePoly, pitch: float, roll: float, branch: int,
         p = pp(np.array([t]))[0]
         raise SingularityError(
             f"the motion passes through a singularity near t = {t:.4g} s, tool at "
-            f"{_point(p)}: the joints would need unbounded speed")
+            f"{_point(p)}: the joints would need unbounded speed"
+        )
     checked = [position, *rate_checks.values()] + ([ground] if F else [])
     results = dict(zip([c.name for c in checked], cover.results(checked)))
     return TaskJoints(path, cover, results, offsets, robot), None
@@ -366,19 +378,43 @@ class TaskJoints:
         out = range_violations(self.results["position"], arm, k)
         out += joint_rate_violations(self.results, arm, self.robot, k)
         if "ground" in self.results:
-            for v in ground_violations([frames[i] for i in self.path.frames],
-                                       self.results["ground"], k):
-                out.append(Violation("ground", v.axis, frames.index(v.axis), v.t0, v.t1,
-                                     v.time, v.value, 0.0, "m"))
+            for v in ground_violations(
+                [frames[i] for i in self.path.frames], self.results["ground"], k
+            ):
+                out.append(
+                    Violation(
+                        "ground",
+                        v.axis,
+                        frames.index(v.axis),
+                        v.t0,
+                        v.t1,
+                        v.time,
+                        v.value,
+                        0.0,
+                        "m",
+                    )
+                )
         if self.offsets:  # the frames rigid with the tool: the tool's z, shifted: exact
             rigid = list(self.offsets)
             c = np.repeat(pp.c[:, :, 2:3], len(rigid), axis=2)
             c[:, 0, :] -= [self.offsets[i] for i in rigid]
             names_rigid = [frames[i] for i in rigid]
-            out += [Violation("ground", v.axis, frames.index(v.axis), k * v.t0, k * v.t1,
-                              k * v.time, v.value, 0.0, "m")
-                    for v in law_violations(PiecewisePoly(pp.x, c), 0, 0.0, np.inf,
-                                            names_rigid, "position", "m")]
+            out += [
+                Violation(
+                    "ground",
+                    v.axis,
+                    frames.index(v.axis),
+                    k * v.t0,
+                    k * v.t1,
+                    k * v.time,
+                    v.value,
+                    0.0,
+                    "m",
+                )
+                for v in law_violations(
+                    PiecewisePoly(pp.x, c), 0, 0.0, np.inf, names_rigid, "position", "m"
+                )
+            ]
         return out + path_impulses(self.cover, self.robot, arm, k)
 
     @property

@@ -62,8 +62,9 @@ def home(arm) -> np.ndarray:
     hi = np.where(np.isfinite(arm.limits[:, 1]), arm.limits[:, 1], np.pi)
     zero = np.clip(np.zeros(arm.dof), lo, hi)
     mid, half = (lo + hi) / 2, (hi - lo) / 4
-    cand = np.vstack([zero, mid + (2 * qmc.Halton(arm.dof, scramble=False).random(257)[1:]
-                                   - 1) * half])
+    cand = np.vstack(
+        [zero, mid + (2 * qmc.Halton(arm.dof, scramble=False).random(257)[1:] - 1) * half]
+    )
     if first_lifting_joint(arm) > 0 and not arm.chain.prismatic[0]:  # facing +x: turning
         cand[:, 0] = zero[0]  # the whole arm about the vertical changes no height, no shape
     rows = slice(0, 6) if arm.dof >= 6 else slice(0, 3)
@@ -87,7 +88,8 @@ def _no_pitch(arm, pitch, roll) -> None:
     if pitch is not None or roll is not None:
         raise InvalidInputError(
             f"pitch and roll describe the tool of the seed's 5-DOF arm family; {arm.name}'s "
-            "tool holds the orientation of q_start (give q_start= to choose it)")
+            "tool holds the orientation of q_start (give q_start= to choose it)"
+        )
 
 
 def _pose(p, R) -> np.ndarray:
@@ -102,7 +104,8 @@ def _solve_point(arm, k: int, p: np.ndarray, R: np.ndarray, q_prev: np.ndarray):
         raise UnreachableError(
             f"waypoints[{k}] = {_point(p)} is unreachable with the tool's orientation at "
             f"q_start within the joint limits (nearest: {r.position_error:.3g} m away): move "
-            "it, or give q_start= with another tool orientation")
+            "it, or give q_start= with another tool orientation"
+        )
     return np.array(r.q)
 
 
@@ -166,8 +169,9 @@ def _clear_of_ground(arm) -> bool:
     for i in range(first + 1):
         T = T @ c.F[i]
     anchor = T[2, 3]
-    travel = np.where(c.prismatic, np.maximum(np.abs(arm.limits[:, 0]),
-                                              np.abs(arm.limits[:, 1])), 0.0)
+    travel = np.where(
+        c.prismatic, np.maximum(np.abs(arm.limits[:, 0]), np.abs(arm.limits[:, 1])), 0.0
+    )
     # far[j]: the most joint j's origin can be from the anchor
     far = np.zeros(arm.dof)
     for i in range(first + 1, arm.dof):
@@ -199,8 +203,9 @@ class TaskSetup:
 def task_setup(arm, W: np.ndarray, kind: str, *, pitch, roll, q_ref) -> TaskSetup:
     _no_pitch(arm, pitch, roll)
     if arm.dof < 3:
-        raise InvalidInputError(f"task space needs an arm of at least 3 joints; {arm.name} has "
-                                f"{arm.dof}")
+        raise InvalidInputError(
+            f"task space needs an arm of at least 3 joints; {arm.name} has {arm.dof}"
+        )
     if kind == "joint":
         T = fk(arm, W)
         return TaskSetup(T[:, :3, 3].copy(), W[0].copy(), T[:, :3, :3].copy())
@@ -219,7 +224,8 @@ def task_joints(arm, setup: TaskSetup, pp, times, robot: dict) -> TaskJoints:
     if 3 < arm.dof < 6 and follower.condition < 1e-6:
         raise SingularityError(
             f"at the start the arm cannot turn the tool about {arm.dof - 3} axes while "
-            "keeping its centre point still (a singular configuration): start elsewhere")
+            "keeping its centre point still (a singular configuration): start elsewhere"
+        )
     bt, bQ, stop = follower.backbone()
     if stop is not None:
         p = target.pp(np.array([stop]))[0]
@@ -227,10 +233,12 @@ def task_joints(arm, setup: TaskSetup, pp, times, robot: dict) -> TaskJoints:
             raise SingularityError(
                 f"the motion passes through a singularity at t = {stop:.4g} s, tool at "
                 f"{_point(p)}: the arm loses a direction of motion there (the joints would "
-                "need unbounded speed, or the path leaves the arm's reach)")
+                "need unbounded speed, or the path leaves the arm's reach)"
+            )
         raise UnreachableError(
             f"the tool path is unreachable at t = {stop:.4g} s, tool at {_point(p)}: the arm "
-            "cannot follow it past there (out of reach with this orientation)")
+            "cannot follow it past there (out of reach with this orientation)"
+        )
     rates = [(nu, q) for nu, q in enumerate(QUANTITIES, start=1) if robot.get(q) is not None]
     order = max(nu for nu, _ in rates) + 4
     frames = moving_frames(arm)
@@ -253,8 +261,11 @@ def task_joints(arm, setup: TaskSetup, pp, times, robot: dict) -> TaskJoints:
 
     lo, hi = arm.limits[:, 0], arm.limits[:, 1]
     finite = np.isfinite(lo) & np.isfinite(hi)
-    scale = np.where(finite, np.maximum(np.abs(np.where(finite, lo, 0.0)),
-                                        np.abs(np.where(finite, hi, 0.0))), 1.0)
+    scale = np.where(
+        finite,
+        np.maximum(np.abs(np.where(finite, lo, 0.0)), np.abs(np.where(finite, hi, 0.0))),
+        1.0,
+    )
     position = Check("position", "q", 0, lo, hi, np.maximum(scale, 1e-300))
     checks = [position]
     rate_checks = {}
@@ -273,15 +284,15 @@ def task_joints(arm, setup: TaskSetup, pp, times, robot: dict) -> TaskJoints:
     if cover.unresolved.any():
         raise _singular(target, float(cover.m[int(np.argmax(cover.unresolved))]))
     results = dict(zip([c.name for c in checks], cover.results(checks)))
-    return TaskJoints(arm, follower, hint, cover, results, robot,
-                      [name for name, _, _ in frames])
+    return TaskJoints(arm, follower, hint, cover, results, robot, [name for name, _, _ in frames])
 
 
 def _singular(target: Target, t: float) -> SingularityError:
     p = target.pp(np.array([t]))[0]
     return SingularityError(
         f"the motion passes through a singularity near t = {t:.4g} s, tool at {_point(p)}: "
-        "the joints would need unbounded speed")
+        "the joints would need unbounded speed"
+    )
 
 
 @dataclass(frozen=True, eq=False)

@@ -19,24 +19,60 @@ from .errors import InvalidInputError
 #: distribution None: a robot webviz itself ships
 ROBOTS = {
     "arm5": (None, "urdf/arm5.urdf", None, "webviz's built-in 5-DOF arm (the seed's), the default"),
-    "ur3": ("example-robot-data", "robots/ur_description/urdf/ur3_robot.urdf", None,
-            "Universal Robots UR3, 6 DOF"),
-    "ur5": ("example-robot-data", "robots/ur_description/urdf/ur5_robot.urdf", None,
-            "Universal Robots UR5, 6 DOF"),
-    "ur10": ("example-robot-data", "robots/ur_description/urdf/ur10_robot.urdf", None,
-             "Universal Robots UR10, 6 DOF"),
-    "panda": ("example-robot-data", "robots/panda_description/urdf/panda.urdf", None,
-              "Franka Emika Panda, 7 DOF (fingers held closed)"),
-    "so100": ("example-robot-data", "robots/so_arm_description/urdf/so100.urdf", "gripper",
-              "SO-100 desktop arm, 5 DOF (jaw held)"),
-    "so101": ("example-robot-data", "robots/so_arm_description/urdf/so101.urdf",
-              "gripper_link", "SO-101 desktop arm, 5 DOF (jaw held)"),
-    "kinova": ("example-robot-data", "robots/kinova_description/robots/kinova.urdf", None,
-               "Kinova Jaco 2, 6 DOF"),
-    "xarm7": ("example-robot-data", "robots/xarm_description/urdf/xarm7.urdf", None,
-              "UFactory xArm 7, 7 DOF"),
-    "z1": ("example-robot-data", "robots/z1_description/urdf/z1.urdf", "gripperStator",
-           "Unitree Z1, 6 DOF (gripper held)"),
+    "ur3": (
+        "example-robot-data",
+        "robots/ur_description/urdf/ur3_robot.urdf",
+        None,
+        "Universal Robots UR3, 6 DOF",
+    ),
+    "ur5": (
+        "example-robot-data",
+        "robots/ur_description/urdf/ur5_robot.urdf",
+        None,
+        "Universal Robots UR5, 6 DOF",
+    ),
+    "ur10": (
+        "example-robot-data",
+        "robots/ur_description/urdf/ur10_robot.urdf",
+        None,
+        "Universal Robots UR10, 6 DOF",
+    ),
+    "panda": (
+        "example-robot-data",
+        "robots/panda_description/urdf/panda.urdf",
+        None,
+        "Franka Emika Panda, 7 DOF (fingers held closed)",
+    ),
+    "so100": (
+        "example-robot-data",
+        "robots/so_arm_description/urdf/so100.urdf",
+        "gripper",
+        "SO-100 desktop arm, 5 DOF (jaw held)",
+    ),
+    "so101": (
+        "example-robot-data",
+        "robots/so_arm_description/urdf/so101.urdf",
+        "gripper_link",
+        "SO-101 desktop arm, 5 DOF (jaw held)",
+    ),
+    "kinova": (
+        "example-robot-data",
+        "robots/kinova_description/robots/kinova.urdf",
+        None,
+        "Kinova Jaco 2, 6 DOF",
+    ),
+    "xarm7": (
+        "example-robot-data",
+        "robots/xarm_description/urdf/xarm7.urdf",
+        None,
+        "UFactory xArm 7, 7 DOF",
+    ),
+    "z1": (
+        "example-robot-data",
+        "robots/z1_description/urdf/z1.urdf",
+        "gripperStator",
+        "Unitree Z1, 6 DOF (gripper held)",
+    ),
 }
 #: where each distribution keeps its data, and the package:// name its URDFs use
 DATA = {"example-robot-data": ("cmeel.prefix/share/example-robot-data", "example-robot-data")}
@@ -87,6 +123,8 @@ def resolve(name: str) -> tuple[Path, str | None, dict]:
         return default_urdf(), tip, {}
     base = _data_dir(dist)
     if base is None or not (base / rel).is_file():
-        raise InvalidInputError(f"robot {name!r} needs the {dist} package: "
-                                'pip install ".[robots]" (or pip install ' + dist + ")")
+        raise InvalidInputError(
+            f"robot {name!r} needs the {dist} package: "
+            'pip install ".[robots]" (or pip install ' + dist + ")"
+        )
     return base / rel, tip, {DATA[dist][1]: base}

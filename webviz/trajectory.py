@@ -98,10 +98,15 @@ class Trajectory:
         if not isinstance(other, Trajectory):
             return NotImplemented
         arrays = ("t", "pos", "vel", "acc", "jerk", "q", "waypoints", "waypoint_times")
-        same = (self.axis_names == other.axis_names and self.method == other.method
-                and self.space == other.space and self.duration == other.duration
-                and self.via == other.via and self.joint_names == other.joint_names
-                and self.limits == other.limits)
+        same = (
+            self.axis_names == other.axis_names
+            and self.method == other.method
+            and self.space == other.space
+            and self.duration == other.duration
+            and self.via == other.via
+            and self.joint_names == other.joint_names
+            and self.limits == other.limits
+        )
         return same and all(np.array_equal(getattr(self, a), getattr(other, a)) for a in arrays)
 
     __hash__ = None

@@ -46,8 +46,13 @@ PEAK_RTOL_EACH = 1e-2  # and every component's peak to this share of max(peak, l
 EXCESS_RTOL = 1e-4  # a broken limit's worst excess is located to this share of the excess
 ORDERS = N + 2  # jet orders a check needs beyond its derivative order: 0 .. N + 1
 
-QUANTITY_WORDS = {"position": "position", "vel": "velocity", "acc": "acceleration",
-                  "jerk": "jerk", "ground": "height"}
+QUANTITY_WORDS = {
+    "position": "position",
+    "vel": "velocity",
+    "acc": "acceleration",
+    "jerk": "jerk",
+    "ground": "height",
+}
 
 
 # ----------------------------------------------------------------------------- violations
@@ -97,23 +102,33 @@ class Violation:
         u = f" {self.unit}" if self.unit else ""
         if self.quantity == "time":  # an audited file's stamps (webviz.check): unit says how
             how = "repeats" if self.unit == "repeated" else f"comes after {self.limit:.9g} s"
-            return (f"the time stamp at row {self.index + 1}, t = {self.value:.9g} s, {how}: "
-                    "time must increase")
+            return (
+                f"the time stamp at row {self.index + 1}, t = {self.value:.9g} s, {how}: "
+                "time must increase"
+            )
         if self.quantity == "ground":
-            return (f"{self.axis} goes below the ground {self._span()} (lowest z = "
-                    f"{self.value:.4g} m at t = {self.time:.4g} s)")
+            return (
+                f"{self.axis} goes below the ground {self._span()} (lowest z = "
+                f"{self.value:.4g} m at t = {self.time:.4g} s)"
+            )
         if self.quantity == "position":
             side = "above its upper" if self.value > self.limit else "below its lower"
-            return (f"{self.axis} position {self.value:.4g}{u} is {side} limit "
-                    f"{self.limit:.4g}{u} {self._span()} (furthest at t = {self.time:.4g} s)")
+            return (
+                f"{self.axis} position {self.value:.4g}{u} is {side} limit "
+                f"{self.limit:.4g}{u} {self._span()} (furthest at t = {self.time:.4g} s)"
+            )
         what = QUANTITY_WORDS[self.quantity]
         if self.impulsive:
-            return (f"{self.axis} {what} is impulsive at t = {self.time:.4g} s (its limit is "
-                    f"{self.limit:.4g}{u})")
+            return (
+                f"{self.axis} {what} is impulsive at t = {self.time:.4g} s (its limit is "
+                f"{self.limit:.4g}{u})"
+            )
         pct = 100.0 * self.value / self.limit
         peak = "" if self._span().startswith("at") else f", peak at t = {self.time:.4g} s"
-        return (f"{self.axis} {what} {self.value:.4g}{u} exceeds its limit {self.limit:.4g}{u} "
-                f"({pct:.1f} %) {self._span()}{peak}")
+        return (
+            f"{self.axis} {what} {self.value:.4g}{u} exceeds its limit {self.limit:.4g}{u} "
+            f"({pct:.1f} %) {self._span()}{peak}"
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,16 +159,18 @@ def sort_violations(violations) -> tuple[Violation, ...]:
 # ----------------------------------------------------------------------------- exact checks
 
 
-def law_violations(pp, nu: int, lo, hi, names, quantity: str, unit: str,
-                   rtol: float = RTOL, fine=None) -> list[Violation]:
+def law_violations(
+    pp, nu: int, lo, hi, names, quantity: str, unit: str, rtol: float = RTOL, fine=None
+) -> list[Violation]:
     """Exact excesses of the law's nu-th derivative beyond [lo, hi] (per axis). ``unit``: one
     for every axis, or one per axis. ``fine``: a list holding ``pp.subdivided(4)`` once made
     (callers checking several orders share it)."""
     lo = np.broadcast_to(np.asarray(lo, dtype=float), (pp.dim,))
     hi = np.broadcast_to(np.asarray(hi, dtype=float), (pp.dim,))
     with np.errstate(invalid="ignore"):  # inf - inf where a side has no bound
-        scale = np.fmax(np.where(np.isinf(hi), 0.0, np.abs(hi)),
-                        np.where(np.isinf(lo), 0.0, np.abs(lo)))
+        scale = np.fmax(
+            np.where(np.isinf(hi), 0.0, np.abs(hi)), np.where(np.isinf(lo), 0.0, np.abs(lo))
+        )
     tol = rtol * np.maximum(scale, 1e-300)
     lo_t, hi_t = lo - tol, hi + tol
     bl, bh = pp.bounds(nu)
@@ -173,9 +190,19 @@ def law_violations(pp, nu: int, lo, hi, names, quantity: str, unit: str,
             shown = value
         else:
             limit, shown = hi[axis], abs(value)
-        out.append(Violation(quantity, names[axis], int(axis), float(t0), float(t1), float(tp),
-                             float(shown), float(limit),
-                             unit if isinstance(unit, str) else unit[axis]))
+        out.append(
+            Violation(
+                quantity,
+                names[axis],
+                int(axis),
+                float(t0),
+                float(t1),
+                float(tp),
+                float(shown),
+                float(limit),
+                unit if isinstance(unit, str) else unit[axis],
+            )
+        )
     return out
 
 
@@ -272,9 +299,9 @@ class Cover:
         for c in checks:
             nu = c.nu
             f = _shift_factors(nu)[:, None, None]
-            gm.append(self.Fm[c.key][nu:nu + ORDERS, idx] * f)
-            ga.append(self.Fa[c.key][nu:nu + ORDERS, idx] * f)
-            gb.append(self.Fb[c.key][nu:nu + ORDERS, idx] * f)
+            gm.append(self.Fm[c.key][nu : nu + ORDERS, idx] * f)
+            ga.append(self.Fa[c.key][nu : nu + ORDERS, idx] * f)
+            gb.append(self.Fb[c.key][nu : nu + ORDERS, idx] * f)
         if len(checks) == 1:
             return gm[0], ga[0], gb[0]
         return np.concatenate(gm, axis=2), np.concatenate(ga, axis=2), np.concatenate(gb, axis=2)
@@ -285,8 +312,9 @@ class Cover:
         tol = RTOL * np.concatenate([c.scale for c in checks])
         peak = np.concatenate([np.full(len(c.lo), c.peak) for c in checks])
         fatal = np.concatenate([np.full(len(c.lo), c.fatal) for c in checks])
-        angle = np.concatenate([c.angle if c.angle is not None else np.zeros(len(c.lo), bool)
-                                for c in checks])
+        angle = np.concatenate(
+            [c.angle if c.angle is not None else np.zeros(len(c.lo), bool) for c in checks]
+        )
         group = np.concatenate([np.full(len(c.lo), i) for i, c in enumerate(checks)])
         return lo, hi, tol, peak, fatal, angle, group
 
@@ -310,8 +338,9 @@ class Cover:
             eb = np.where(angle, _wrap(eb), eb)
         da = (g1 - 2 * g2 * r + 3 * g3 * r2 - ga[1]) * r  # slope misses, as value errors
         db = (g1 + 2 * g2 * r + 3 * g3 * r2 - gb[1]) * r
-        miss = np.maximum(np.maximum(np.abs(ea), np.abs(eb)),
-                          np.maximum(np.abs(da), np.abs(db)) / (N + 1))
+        miss = np.maximum(
+            np.maximum(np.abs(ea), np.abs(eb)), np.maximum(np.abs(da), np.abs(db)) / (N + 1)
+        )
         with np.errstate(invalid="ignore"):
             R_eff = np.fmax(R, miss)
         if bounded is None or bounded.all():
@@ -323,15 +352,17 @@ class Cover:
             if len(cols):
                 ext = _cubic_extrema(g0[:, cols], g1[:, cols], g2[:, cols], g3[:, cols], r)
                 pmax[:, cols], tmax[:, cols], pmin[:, cols], tmin[:, cols] = ext
-        out = dict(R=R_eff, pmax=pmax, tmax=tmax, pmin=pmin, tmin=tmin,
-                   nodes=np.stack([ga[0], g0, gb[0]]))
+        out = dict(
+            R=R_eff, pmax=pmax, tmax=tmax, pmin=pmin, tmin=tmin, nodes=np.stack([ga[0], g0, gb[0]])
+        )
         if not decide:
             return out
         size = np.abs(g0) + np.abs(g1) * r + np.abs(g2) * r2 + np.abs(g3) * r3
         with np.errstate(invalid="ignore"):
             # (the jets themselves carry rounding, 1e-11 relative seen at extreme scales)
-            consistent = ((miss <= R + 1e-9 * size + 1e-300) | (miss <= 0.25 * tol)
-                          | (r <= self.short))  # so short, what it misses is rounding (in R)
+            consistent = (
+                (miss <= R + 1e-9 * size + 1e-300) | (miss <= 0.25 * tol) | (r <= self.short)
+            )  # so short, what it misses is rounding (in R)
             # radius of convergence, from the growth of the coefficients at the three nodes:
             # r <= rho / 2 with rho = (size / |g_(N+1)|)^(1 / (N + 1))
             converging = np.ones(g0.shape, dtype=bool)
@@ -388,17 +419,27 @@ class Cover:
                 worst_hi = np.fmax(worst_hi, np.fmax.reduce(top - hi, axis=0))
                 worst_lo = np.fmax(worst_lo, np.fmax.reduce(lo - bottom, axis=0))
                 coarse = ~(r <= self.short)[:, None] & ~fatal
-                need |= coarse & (worst_hi > tol) & (pmax + R - hi > worst_hi * (1 + EXCESS_RTOL)) \
+                need |= (
+                    coarse
+                    & (worst_hi > tol)
+                    & (pmax + R - hi > worst_hi * (1 + EXCESS_RTOL))
                     & (R > 0.5 * EXCESS_RTOL * worst_hi)
-                need |= coarse & (worst_lo > tol) & (lo - pmin + R > worst_lo * (1 + EXCESS_RTOL)) \
+                )
+                need |= (
+                    coarse
+                    & (worst_lo > tol)
+                    & (lo - pmin + R > worst_lo * (1 + EXCESS_RTOL))
                     & (R > 0.5 * EXCESS_RTOL * worst_lo)
+                )
                 if peak.any():
                     top = np.maximum(np.abs(pmax), np.abs(pmin)) + R
                     each = (top > PL * (1 + PEAK_RTOL_EACH)) & (
-                        R > 0.5 * PEAK_RTOL_EACH * np.maximum(PL, scale))
+                        R > 0.5 * PEAK_RTOL_EACH * np.maximum(PL, scale)
+                    )
                     share = top / scale
                     most = (share > best * (1 + PEAK_RTOL)) & (
-                        R / scale > 0.5 * PEAK_RTOL * np.maximum(best, 1.0))
+                        R / scale > 0.5 * PEAK_RTOL * np.maximum(best, 1.0)
+                    )
                     need |= (each | most) & peak & ~(r <= self.short)[:, None]
                 if angle.any():
                     need |= angle & ~(R <= math.pi / 4)
@@ -414,8 +455,12 @@ class Cover:
                 break
             if self.size + len(idx) > self.MAX_INTERVALS:
                 i = int(idx[np.argmin(self.b[idx] - self.a[idx])])
-                raise CoverError("the motion could not be verified: it needs ever finer steps "
-                                 f"near t = {self.m[i]:.6g} s", float(self.m[i]), math.nan)
+                raise CoverError(
+                    "the motion could not be verified: it needs ever finer steps "
+                    f"near t = {self.m[i]:.6g} s",
+                    float(self.m[i]),
+                    math.nan,
+                )
             todo = self._split(idx)
 
     def _split(self, idx: np.ndarray) -> np.ndarray:
@@ -457,20 +502,20 @@ class Cover:
                     return Fm[:, idx]
                 if j == 2 * k:
                     return Fb[:, idx]
-                return got[:, slot[j] * n:(slot[j] + 1) * n]
+                return got[:, slot[j] * n : (slot[j] + 1) * n]
 
             self.Fa[key] = np.concatenate([Fa[:, keep], *(node(j) for j in ends[:-1])], axis=1)
-            self.Fm[key] = np.concatenate([Fm[:, keep], *(node(j) for j in range(1, 2 * k, 2))],
-                                          axis=1)
+            self.Fm[key] = np.concatenate(
+                [Fm[:, keep], *(node(j) for j in range(1, 2 * k, 2))], axis=1
+            )
             self.Fb[key] = np.concatenate([Fb[:, keep], *(node(j) for j in ends[1:])], axis=1)
         self.unresolved = np.concatenate([self.unresolved[keep], np.zeros(k * n, bool)])
         self.fatal = np.concatenate([self.fatal[keep], np.zeros(k * n, bool)])
         for entry in self._cache.values():  # the new intervals have no model yet
             for name, arr in entry.items():
                 axis = 1 if name in ("nodes", "g") else 0
-                pad = np.zeros(arr.shape[:axis] + (k * n,) + arr.shape[axis + 1:], arr.dtype)
-                entry[name] = np.concatenate([np.compress(keep, arr, axis=axis), pad],
-                                             axis=axis)
+                pad = np.zeros(arr.shape[:axis] + (k * n,) + arr.shape[axis + 1 :], arr.dtype)
+                entry[name] = np.concatenate([np.compress(keep, arr, axis=axis), pad], axis=axis)
         return np.arange(start, self.size)
 
     def _remember(self, checks, idx, gm, md, sel) -> None:
@@ -484,9 +529,10 @@ class Cover:
                 C = len(c.lo)
                 entry = self._cache[c.name] = {
                     "valid": np.zeros(self.size, bool),
-                    **{f: np.zeros((self.size, C)) for f in ("R", "pmax", "tmax", "pmin",
-                                                             "tmin")},
-                    "nodes": np.zeros((3, self.size, C)), "g": np.zeros((N + 1, self.size, C))}
+                    **{f: np.zeros((self.size, C)) for f in ("R", "pmax", "tmax", "pmin", "tmin")},
+                    "nodes": np.zeros((3, self.size, C)),
+                    "g": np.zeros((N + 1, self.size, C)),
+                }
             entry["valid"][idx] = True
             for f in ("R", "pmax", "tmax", "pmin", "tmin"):
                 entry[f][idx] = md[f][sel, cols]
@@ -527,18 +573,19 @@ class Cover:
         turns = np.cumsum(step, axis=0)
         cont = raw + 2 * math.pi * turns
         start = cont[0]
-        cont += 2 * math.pi * np.round(((start - lo) % (2 * math.pi) + lo - start)
-                                       / (2 * math.pi))
+        cont += 2 * math.pi * np.round(((start - lo) % (2 * math.pi) + lo - start) / (2 * math.pi))
         cont = np.where(angle, cont, raw).reshape(n, 3, C)
         Fa[0], Fm[0], Fb[0] = cont[:, 0], cont[:, 1], cont[:, 2]
         self.continuous[key] = angle
 
     def _reorder(self, order):
-        self.a, self.m, self.b, self.piece = (v[order] for v in (self.a, self.m, self.b,
-                                                                  self.piece))
+        self.a, self.m, self.b, self.piece = (
+            v[order] for v in (self.a, self.m, self.b, self.piece)
+        )
         for key in self.keys:
-            self.Fa[key], self.Fm[key], self.Fb[key] = (F[key][:, order] for F in
-                                                        (self.Fa, self.Fm, self.Fb))
+            self.Fa[key], self.Fm[key], self.Fb[key] = (
+                F[key][:, order] for F in (self.Fa, self.Fm, self.Fb)
+            )
         self.unresolved, self.fatal = self.unresolved[order], self.fatal[order]
         for entry in self._cache.values():
             for name, arr in entry.items():
@@ -566,12 +613,23 @@ class Cover:
         order = np.argsort(self.a, kind="stable")
         self._reorder(order)
         cached = [self._cache.get(c.name) for c in checks]
-        if all(e is not None and e["valid"].shape[0] == self.size and e["valid"].all()
-               for e in cached):  # every model is known from the refinement
-            return [Covered(self.a, self.b, self.m, e["g"],
-                            {f: e[f] for f in ("R", "pmax", "tmax", "pmin", "tmin", "nodes")},
-                            self.unresolved, self.fatal, c, self.T)
-                    for c, e in zip(checks, cached)]
+        if all(
+            e is not None and e["valid"].shape[0] == self.size and e["valid"].all() for e in cached
+        ):  # every model is known from the refinement
+            return [
+                Covered(
+                    self.a,
+                    self.b,
+                    self.m,
+                    e["g"],
+                    {f: e[f] for f in ("R", "pmax", "tmax", "pmin", "tmin", "nodes")},
+                    self.unresolved,
+                    self.fatal,
+                    c,
+                    self.T,
+                )
+                for c, e in zip(checks, cached)
+            ]
         idx = np.arange(self.size)
         gm, ga, gb = self._rows(checks, idx)
         r = 0.5 * (self.b - self.a)
@@ -581,9 +639,19 @@ class Cover:
         for c in checks:
             cols = slice(start, start + len(c.lo))
             start += len(c.lo)
-            out.append(Covered(self.a, self.b, self.m, gm[: N + 1, :, cols],
-                               {k: v[..., cols] for k, v in md.items()}, self.unresolved,
-                               self.fatal, c, self.T))
+            out.append(
+                Covered(
+                    self.a,
+                    self.b,
+                    self.m,
+                    gm[: N + 1, :, cols],
+                    {k: v[..., cols] for k, v in md.items()},
+                    self.unresolved,
+                    self.fatal,
+                    c,
+                    self.T,
+                )
+            )
         return out
 
 
@@ -604,8 +672,9 @@ class Covered:
     def peak(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(estimate, upper bound, time) of max |value| per component."""
         md = self.model
-        absmax = np.where(np.abs(md["pmax"]) >= np.abs(md["pmin"]), np.abs(md["pmax"]),
-                          np.abs(md["pmin"]))
+        absmax = np.where(
+            np.abs(md["pmax"]) >= np.abs(md["pmin"]), np.abs(md["pmax"]), np.abs(md["pmin"])
+        )
         tau = np.where(np.abs(md["pmax"]) >= np.abs(md["pmin"]), md["tmax"], md["tmin"])
         absmax = np.where(np.isfinite(absmax), absmax, -np.inf)
         i = np.argmax(absmax, axis=0)
@@ -667,8 +736,11 @@ class Covered:
         roots = np.roots(g[::-1]) if np.any(g[1:] != 0) else np.array([])
         roots = np.sort(roots[np.abs(roots.imag) <= 1e-12 * max(r, 1e-300)].real)
         cuts = [-r, *[x for x in roots if -r < x < r], r]
-        inside = [(lo_, hi_) for lo_, hi_ in zip(cuts[:-1], cuts[1:])
-                  if np.polyval(g[::-1], 0.5 * (lo_ + hi_)) > 0]
+        inside = [
+            (lo_, hi_)
+            for lo_, hi_ in zip(cuts[:-1], cuts[1:])
+            if np.polyval(g[::-1], 0.5 * (lo_ + hi_)) > 0
+        ]
         if not inside:  # the excess is within the remainder: the point of the extreme
             tau = (self.model["tmax"] if side > 0 else self.model["tmin"])[i, comp]
             return self.m[i] + tau, self.m[i] + tau
@@ -685,8 +757,9 @@ def _shift_factors(nu: int) -> np.ndarray:
     """(n + nu)! / n! for n = 0 .. N + 1: Taylor coefficients of the nu-th derivative."""
     f = _FACTORS.get(nu)
     if f is None:
-        f = _FACTORS[nu] = np.array([math.factorial(n + nu) / math.factorial(n)
-                                     for n in range(ORDERS)], dtype=float)
+        f = _FACTORS[nu] = np.array(
+            [math.factorial(n + nu) / math.factorial(n) for n in range(ORDERS)], dtype=float
+        )
     return f
 
 

@@ -27,9 +27,16 @@ from .timing import time_interleaved
 
 __all__ = ["SECTIONS", "chart_svg", "format_table", "machine", "run", "time_interleaved"]
 
-SECTIONS = {"kinematics": bench_kinematics, "laws": bench_laws, "methods": bench_methods,
-            "quality": bench_quality, "verdict": bench_verdict, "robots": bench_robots,
-            "oracles": bench_oracles, "app": bench_app}
+SECTIONS = {
+    "kinematics": bench_kinematics,
+    "laws": bench_laws,
+    "methods": bench_methods,
+    "quality": bench_quality,
+    "verdict": bench_verdict,
+    "robots": bench_robots,
+    "oracles": bench_oracles,
+    "app": bench_app,
+}
 
 
 def machine() -> dict:
@@ -42,8 +49,9 @@ def machine() -> dict:
     cpu = platform.processor() or platform.machine()
     try:
         with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh
-                       if line.startswith("model name"))
+            cpu = next(
+                line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")
+            )
     except (OSError, StopIteration):
         pass
     versions = {}
@@ -86,24 +94,26 @@ def chart_svg(result: dict) -> str:
     width, bar, gap, left = 760, 14, 14, 92
     top = 40
     height = top + len(methods) * (2 * bar + gap) + 40
+
     def find(method, space):
         for k, s in cases.items():
             parts = k.split()
             if parts[0] == method and parts[1] == space and parts[2] == "1000" and "seed" in k:
                 return s["median"] * 1e3
         return float("nan")
+
     times = {(m, sp): find(m, sp) for m in methods for sp in ("joint", "task")}
     durations = {r["method"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
     tmax = max(v for v in times.values() if v == v)
     dmax = max(durations.values())
     half = (width - left - 40) / 2
-    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
-           'font-family="sans-serif" font-size="11">',
-           f'<rect width="{width}" height="{height}" fill="white"/>',
-           f'<text x="{left}" y="18" font-size="13">planning time, 1000 samples (ms, median)'
-           '</text>',
-           f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion '
-           '(s)</text>']
+    out = [
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" '
+        'font-family="sans-serif" font-size="11">',
+        f'<rect width="{width}" height="{height}" fill="white"/>',
+        f'<text x="{left}" y="18" font-size="13">planning time, 1000 samples (ms, median)</text>',
+        f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion (s)</text>',
+    ]
     colors = {"joint": "#3182bd", "task": "#e6550d"}
     for i, m in enumerate(methods):
         y = top + i * (2 * bar + gap)
@@ -111,21 +121,26 @@ def chart_svg(result: dict) -> str:
         for j, sp in enumerate(("joint", "task")):
             v = times[(m, sp)]
             w = 0 if v != v else (half - 40) * v / tmax
-            out.append(f'<rect x="{left}" y="{y + j * bar}" width="{w:.1f}" height="{bar - 2}" '
-                       f'fill="{colors[sp]}"/>')
+            out.append(
+                f'<rect x="{left}" y="{y + j * bar}" width="{w:.1f}" height="{bar - 2}" '
+                f'fill="{colors[sp]}"/>'
+            )
             out.append(f'<text x="{left + w + 4:.1f}" y="{y + j * bar + bar - 4}">{v:.2f}</text>')
         d = durations.get(m, 0.0)
         w = (half - 40) * d / dmax
         x0 = left + half + 30
-        out.append(f'<rect x="{x0}" y="{y + bar / 2}" width="{w:.1f}" height="{bar}" '
-                   'fill="#31a354"/>')
+        out.append(
+            f'<rect x="{x0}" y="{y + bar / 2}" width="{w:.1f}" height="{bar}" fill="#31a354"/>'
+        )
         out.append(f'<text x="{x0 + w + 4:.1f}" y="{y + bar + bar / 2 - 3}">{d:.3f}</text>')
     y = height - 14
-    out.append(f'<rect x="{left}" y="{y - 9}" width="10" height="10" fill="{colors["joint"]}"/>'
-               f'<text x="{left + 14}" y="{y}">joint space (5 axes)</text>'
-               f'<rect x="{left + 140}" y="{y - 9}" width="10" height="10" '
-               f'fill="{colors["task"]}"/><text x="{left + 154}" y="{y}">task space (3 axes)'
-               '</text>')
+    out.append(
+        f'<rect x="{left}" y="{y - 9}" width="10" height="10" fill="{colors["joint"]}"/>'
+        f'<text x="{left + 14}" y="{y}">joint space (5 axes)</text>'
+        f'<rect x="{left + 140}" y="{y - 9}" width="10" height="10" '
+        f'fill="{colors["task"]}"/><text x="{left + 154}" y="{y}">task space (3 axes)'
+        "</text>"
+    )
     out.append("</svg>")
     return "\n".join(out)
 
@@ -136,10 +151,12 @@ def _ms(s: float) -> str:
 
 def format_table(result: dict) -> str:
     m = result["machine"]
-    lines = [f"webviz {m['webviz']} bench on {m['cpu']} ({m['cores']} cores), {m['system']} "
-             f"{m['machine']}" + ("  (--quick)" if result["quick"] else ""),
-             f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, viser "
-             f"{m['viser']}, ruckig {m['ruckig']}, toppra {m['toppra']}"]
+    lines = [
+        f"webviz {m['webviz']} bench on {m['cpu']} ({m['cores']} cores), {m['system']} "
+        f"{m['machine']}" + ("  (--quick)" if result["quick"] else ""),
+        f"Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, viser "
+        f"{m['viser']}, ruckig {m['ruckig']}, toppra {m['toppra']}",
+    ]
     for section, data in result["sections"].items():
         lines.append("")
         lines.append(f"[{section}]  times in ms: median  (p10 - p90)  worst, n runs")
@@ -147,37 +164,56 @@ def format_table(result: dict) -> str:
         for name, s in data["cases"].items():
             extra = ""
             if "solve_rate" in s:
-                extra = (f"  solve rate {s['solve_rate'] * 100:.2f} %, "
-                         f"median {s['median_iterations']:.0f} iterations")
-            lines.append(f"  {name:<{width}}  {_ms(s['median'])}  ({_ms(s['p10']).strip()} - "
-                         f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}")
+                extra = (
+                    f"  solve rate {s['solve_rate'] * 100:.2f} %, "
+                    f"median {s['median_iterations']:.0f} iterations"
+                )
+            lines.append(
+                f"  {name:<{width}}  {_ms(s['median'])}  ({_ms(s['p10']).strip()} - "
+                f"{_ms(s['p90']).strip()})  {_ms(s['worst']).strip()}, n={s['n']}{extra}"
+            )
         for note in data.get("notes", ()):
             lines.append(f"  note: {note}")
         if "quality" in data:
-            lines.append("  per method, same waypoints and limits (as fast as they allow): "
-                         "duration s, peak % of vel/acc/jerk limits, ISJ, LDLJ, SPARC, "
-                         "deviation mm")
+            lines.append(
+                "  per method, same waypoints and limits (as fast as they allow): "
+                "duration s, peak % of vel/acc/jerk limits, ISJ, LDLJ, SPARC, "
+                "deviation mm"
+            )
             for r in data["quality"]:
                 imp = ("  impulsive " + "/".join(r["impulsive"])) if r["impulsive"] else ""
                 lines.append(
                     f"    {r['motion']:<18} {r['method']:<9} {r['duration']:7.3f} s  "
                     f"{r['vel_pct']:5.0f}/{r['acc_pct']:4.0f}/{r['jerk_pct']:5.0f} %  "
                     f"ISJ {r['isj']:9.3g}  LDLJ {r['ldlj']:7.2f}  SPARC {r['sparc']:6.3f}  "
-                    f"{r['max_deviation_mm']:5.1f} mm{imp}")
+                    f"{r['max_deviation_mm']:5.1f} mm{imp}"
+                )
         if "verdict" in data:
-            lines.append("  the whole-path checks, same run: plan (with its verdict) ms, the "
-                         "sampled plan as before ms, ratio")
+            lines.append(
+                "  the whole-path checks, same run: plan (with its verdict) ms, the "
+                "sampled plan as before ms, ratio"
+            )
             for r in data["verdict"]:
-                lines.append(f"    {r['method']:<9} {r['space']:<5}  {_ms(r['plan'])} ms  "
-                             f"{_ms(r['sampled'])} ms  {r['ratio']:5.2f}x")
+                lines.append(
+                    f"    {r['method']:<9} {r['space']:<5}  {_ms(r['plan'])} ms  "
+                    f"{_ms(r['sampled'])} ms  {r['ratio']:5.2f}x"
+                )
         if "comparison" in data:
-            lines.append("  same-run medians: webviz vs a plain vectorised numpy version of "
-                         "the law, and vs the seed's figures")
+            lines.append(
+                "  same-run medians: webviz vs a plain vectorised numpy version of "
+                "the law, and vs the seed's figures"
+            )
             for row in data["comparison"]:
-                plain = (f"{row['ratio_to_plain']:5.2f}x plain" if "ratio_to_plain" in row
-                         else " " * 11)
-                seed = (f"{row['speedup_vs_seed']:7.1f}x faster than the seed"
-                        if "speedup_vs_seed" in row else "")
-                lines.append(f"    {row['method']:<10} {row['samples']:>5} samples  "
-                             f"{_ms(row['webviz'])} ms  {plain}  {seed}")
+                plain = (
+                    f"{row['ratio_to_plain']:5.2f}x plain" if "ratio_to_plain" in row else " " * 11
+                )
+                seed = (
+                    f"{row['speedup_vs_seed']:7.1f}x faster than the seed"
+                    if "speedup_vs_seed" in row
+                    else ""
+                )
+                lines.append(
+                    f"    {row['method']:<10} {row['samples']:>5} samples  "
+                    f"{_ms(row['webviz'])} ms  {plain}  {seed}"
+                )
     return "\n".join(lines)

@@ -34,11 +34,19 @@ def _bench_app(quick: bool) -> dict:
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     notes = []
     try:
-        session = Session(server, load_arm(), notify=lambda *a: notes.append(a[1]),
-                          download=lambda *a: None)
+        session = Session(
+            server, load_arm(), notify=lambda *a: notes.append(a[1]), download=lambda *a: None
+        )
         session.wait_idle()
-        session.state.waypoints = [np.array(p) for p in ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25),
-                                                    (0.16, 0.05, 0.25), (0.05, -0.2, 0.35))]
+        session.state.waypoints = [
+            np.array(p)
+            for p in (
+                (0.15, 0.15, 0.35),
+                (0.16, -0.05, 0.25),
+                (0.16, 0.05, 0.25),
+                (0.05, -0.2, 0.35),
+            )
+        ]
         session.trajectory.samples.value = 1000
         session.wait_idle()
         cases = {}
@@ -46,9 +54,13 @@ def _bench_app(quick: bool) -> dict:
             with session.silently():
                 session.trajectory.method.value = method
                 session.trajectory.via.value = "pass" if method in ("spline", "optimal") else "stop"
-            cases.update(time_interleaved(
-                {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
-                3 if quick else 15, warmup=1))
+            cases.update(
+                time_interleaved(
+                    {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
+                    3 if quick else 15,
+                    warmup=1,
+                )
+            )
         frames = session.frames
         session.state.playing = True
         time.sleep(1.0 if quick else 3.0)
@@ -63,9 +75,11 @@ def _bench_app(quick: bool) -> dict:
     if chromium:
         try:
             out["page_ready_s"] = _page_ready(chromium, 2 if quick else 5)
-            out["notes"].append(f"page ready in headless chromium: median "
-                                f"{np.median(out['page_ready_s']):.2f} s over "
-                                f"{len(out['page_ready_s'])} loads")
+            out["notes"].append(
+                f"page ready in headless chromium: median "
+                f"{np.median(out['page_ready_s']):.2f} s over "
+                f"{len(out['page_ready_s'])} loads"
+            )
         except ImportError:
             out["notes"].append("playwright is not installed: no page-ready time")
     return out
@@ -81,9 +95,16 @@ def _page_ready(chromium: str, loads: int) -> list[float]:
     times = []
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(executable_path=chromium, args=[
-                "--no-sandbox", "--disable-gpu", "--headless=new",
-                "--enable-unsafe-swiftshader", "--disable-background-networking"])
+            browser = p.chromium.launch(
+                executable_path=chromium,
+                args=[
+                    "--no-sandbox",
+                    "--disable-gpu",
+                    "--headless=new",
+                    "--enable-unsafe-swiftshader",
+                    "--disable-background-networking",
+                ],
+            )
             for _ in range(loads):
                 context = browser.new_context()
                 page = context.new_page()

@@ -19,10 +19,13 @@ def bench_kinematics(quick: bool = False) -> dict:
     q = rng.uniform(arm.limits[:, 0], arm.limits[:, 1], (n, arm.dof))
     T = fk(arm, q)
     rounds = 5 if quick else 30
-    batched = time_interleaved({
-        f"fk, {n} configurations": lambda: fk(arm, q),
-        f"ik (analytic), {n} poses": lambda: ik(arm, T),
-    }, rounds)
+    batched = time_interleaved(
+        {
+            f"fk, {n} configurations": lambda: fk(arm, q),
+            f"ik (analytic), {n} poses": lambda: ik(arm, T),
+        },
+        rounds,
+    )
 
     solves = 200 if quick else 2000
     targets = T[:solves]
@@ -84,9 +87,13 @@ def _plain_trapezoid(q0, q1, T, n, acc=10.0):
     vc = 0.5 * (acc * T - np.sqrt(np.maximum((acc * T) ** 2 - 4 * acc * d, 0.0)))
     tb = vc / acc
     up, down = t < tb, t > T - tb
-    pos = np.where(up, q0 + s * 0.5 * acc * t**2,
-                   np.where(down, q1 - s * 0.5 * acc * (T - t) ** 2,
-                            q0 + s * (0.5 * acc * tb**2 + vc * (t - tb))))
+    pos = np.where(
+        up,
+        q0 + s * 0.5 * acc * t**2,
+        np.where(
+            down, q1 - s * 0.5 * acc * (T - t) ** 2, q0 + s * (0.5 * acc * tb**2 + vc * (t - tb))
+        ),
+    )
     vel = np.where(up, s * acc * t, np.where(down, s * acc * (T - t), s * vc))
     accel = np.where(up, s * acc, np.where(down, -s * acc, 0.0))
     return pos, vel, accel, np.zeros_like(pos)
@@ -126,10 +133,12 @@ def bench_laws(quick: bool = False) -> dict:
     for n in (50, 1000):
         group = {}
         for method in classic:
-            group[f"{method}, {n} samples"] = (
-                lambda m=method, n=n: plan(m, W, duration=T, samples=n, limits=lim))
-            group[f"plain numpy {method}, {n} samples"] = (
-                lambda m=method, n=n: PLAIN[m](q0, q1, T, n))
+            group[f"{method}, {n} samples"] = lambda m=method, n=n: plan(
+                m, W, duration=T, samples=n, limits=lim
+            )
+            group[f"plain numpy {method}, {n} samples"] = lambda m=method, n=n: PLAIN[m](
+                q0, q1, T, n
+            )
         timed = time_interleaved(group, rounds)
         cases.update(timed)
         for method in classic:
@@ -142,9 +151,15 @@ def bench_laws(quick: bool = False) -> dict:
                 row["seed"] = seed
                 row["speedup_vs_seed"] = seed / ours
             rows.append(row)
-    big = time_interleaved({"quintic, 1,000,000 samples": lambda: plan(
-        "quintic", W, duration=T, samples=1_000_000, limits=lim)}, 2 if quick else 5,
-        warmup=1)
+    big = time_interleaved(
+        {
+            "quintic, 1,000,000 samples": lambda: plan(
+                "quintic", W, duration=T, samples=1_000_000, limits=lim
+            )
+        },
+        2 if quick else 5,
+        warmup=1,
+    )
     cases.update(big)
     return {"cases": cases, "comparison": rows}
 
@@ -166,6 +181,7 @@ def _ruckig_case(q0, q1, v, a, j, n):
         otg.calculate(inp, traj)
         for t in np.linspace(0.0, traj.duration, n):
             traj.at_time(t)
+
     return run
 
 
@@ -179,11 +195,18 @@ def _toppra_case(W, v, a, grid):
 
     def run():
         path = toppra.SplineInterpolator(s, W, bc_type="clamped")
-        cons = [constraint.JointVelocityConstraint(vlim),
-                constraint.JointAccelerationConstraint(alim)]
-        inst = algo.TOPPRA(cons, path, gridpoints=np.linspace(0, s[-1], grid + 1),
-                           parametrizer="ParametrizeConstAccel")
+        cons = [
+            constraint.JointVelocityConstraint(vlim),
+            constraint.JointAccelerationConstraint(alim),
+        ]
+        inst = algo.TOPPRA(
+            cons,
+            path,
+            gridpoints=np.linspace(0, s[-1], grid + 1),
+            parametrizer="ParametrizeConstAccel",
+        )
         return inst.compute_trajectory()
+
     return run
 
 
@@ -202,7 +225,8 @@ def bench_oracles(quick: bool = False) -> dict:
     group = {"scurve, 5 axes: plan + 1000 samples": lambda: plan("scurve", W2, samples=1000)}
     try:
         group["ruckig, 5 axes: calculate + 1000 at_time"] = _ruckig_case(
-            BENCH_QA, BENCH_QB, v, a, j, 1000)
+            BENCH_QA, BENCH_QB, v, a, j, 1000
+        )
     except ImportError:
         notes.append("ruckig is not installed (pip install ruckig): no comparison")
     cases.update(time_interleaved(group, rounds))
@@ -213,11 +237,15 @@ def bench_oracles(quick: bool = False) -> dict:
     logging.getLogger("toppra").setLevel(logging.ERROR)
     for grid in (100, 1000):
         spec = LawInput(W5, None, lim, "pass", {}, {"grid": grid})
-        group = {f"optimal, 5 waypoints x 5 axes, grid {grid}": (
-            lambda spec=spec: LAWS["optimal"].build(spec))}
+        group = {
+            f"optimal, 5 waypoints x 5 axes, grid {grid}": (
+                lambda spec=spec: LAWS["optimal"].build(spec)
+            )
+        }
         try:
             group[f"toppra (ParametrizeConstAccel), grid {grid}"] = _toppra_case(
-                W5, lim.vel, lim.acc, grid)
+                W5, lim.vel, lim.acc, grid
+            )
         except ImportError:
             if grid == 100:
                 notes.append("toppra is not installed (pip install toppra): no comparison")
@@ -248,8 +276,7 @@ def _random_motions(count: int, seed: int = 2026) -> list[tuple[str, np.ndarray]
             continue
         W = fk(arm, q)[:, :3, 3]
         try:  # keep tool-position sets whose straight segments the arm can follow
-            plan("linear", W, kind="position", space="task", samples=50,
-                 on_violation="report")
+            plan("linear", W, kind="position", space="task", samples=50, on_violation="report")
         except WebvizError:
             continue
         out.append(("position", W))
@@ -263,8 +290,10 @@ def bench_methods(quick: bool = False) -> dict:
     from ..laws import LAWS, METHODS
     from ..planning import plan
 
-    motions = [("seed", "joint", np.stack([BENCH_QA, BENCH_QB]), "joint"),
-               ("seed", "task", SEED_TASK, "position")]
+    motions = [
+        ("seed", "joint", np.stack([BENCH_QA, BENCH_QB]), "joint"),
+        ("seed", "task", SEED_TASK, "position"),
+    ]
     for i, (kind, W) in enumerate(_random_motions(4 if quick else 12)):
         motions.append((f"random {i}", "joint" if i % 2 == 0 else "task", W, kind))
     rounds = 2 if quick else 7
@@ -277,19 +306,26 @@ def bench_methods(quick: bool = False) -> dict:
                     via = LAWS[method].vias[-1]  # pass where offered
                     t0 = time.perf_counter()
                     try:
-                        plan(method, W, kind=kind, space=space, samples=n, via=via,
-                             on_violation="report")
+                        plan(
+                            method,
+                            W,
+                            kind=kind,
+                            space=space,
+                            samples=n,
+                            via=via,
+                            on_violation="report",
+                        )
                     except WebvizError:
                         failures += 1
                         continue
                     samples.setdefault((method, space, n, name == "seed"), []).append(
-                        time.perf_counter() - t0)
+                        time.perf_counter() - t0
+                    )
     cases = {}
     for (method, space, n, seed), s in sorted(samples.items()):
         label = f"{method:<9} {space:<5} {n:>4} samples, {'seed' if seed else 'random'}"
-        cases[label] = _stats(s[len(s) // (rounds + 1):] if len(s) > rounds else s)
-    notes = [f"{failures} plans refused (unreachable random task-space paths)"] if failures \
-        else []
+        cases[label] = _stats(s[len(s) // (rounds + 1) :] if len(s) > rounds else s)
+    notes = [f"{failures} plans refused (unreachable random task-space paths)"] if failures else []
     return {"cases": cases, "notes": notes}
 
 
@@ -300,25 +336,47 @@ def bench_quality(quick: bool = False) -> dict:
     from ..metrics import metrics, quality
     from ..planning import plan
 
-    sets = {"seed task motion": (SEED_TASK, "task"),
-            "4 task waypoints": (np.array([[0.15, 0.15, 0.35], [0.16, -0.05, 0.25],
-                                           [0.16, 0.05, 0.25], [0.05, -0.2, 0.35]]), "task"),
-            "seed joint motion": (np.stack([BENCH_QA, BENCH_QB]), "joint")}
+    sets = {
+        "seed task motion": (SEED_TASK, "task"),
+        "4 task waypoints": (
+            np.array(
+                [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25], [0.05, -0.2, 0.35]]
+            ),
+            "task",
+        ),
+        "seed joint motion": (np.stack([BENCH_QA, BENCH_QB]), "joint"),
+    }
     rows = []
     for label, (W, space) in sets.items():
         for method in METHODS:
             t0 = time.perf_counter()
-            traj = plan(method, W, space=space, samples=1000, via=LAWS[method].vias[-1],
-                        on_violation="report")
+            traj = plan(
+                method,
+                W,
+                space=space,
+                samples=1000,
+                via=LAWS[method].vias[-1],
+                on_violation="report",
+            )
             seconds = time.perf_counter() - t0
             m, q = metrics(traj), quality(traj)
-            rows.append({
-                "motion": label, "method": method, "duration": traj.duration,
-                "vel_pct": float(m.percent["vel"].max()), "acc_pct": float(m.percent["acc"].max()),
-                "jerk_pct": float(m.percent["jerk"].max()),
-                "impulsive": [q for q in ("vel", "acc", "jerk") if m.impulsive[q].any()],
-                "continuity": m.continuity, "isj": q.isj, "ldlj": q.ldlj, "sparc": q.sparc,
-                "max_deviation_mm": 1e3 * q.max_deviation, "plan_ms": 1e3 * seconds})
+            rows.append(
+                {
+                    "motion": label,
+                    "method": method,
+                    "duration": traj.duration,
+                    "vel_pct": float(m.percent["vel"].max()),
+                    "acc_pct": float(m.percent["acc"].max()),
+                    "jerk_pct": float(m.percent["jerk"].max()),
+                    "impulsive": [q for q in ("vel", "acc", "jerk") if m.impulsive[q].any()],
+                    "continuity": m.continuity,
+                    "isj": q.isj,
+                    "ldlj": q.ldlj,
+                    "sparc": q.sparc,
+                    "max_deviation_mm": 1e3 * q.max_deviation,
+                    "plan_ms": 1e3 * seconds,
+                }
+            )
     return {"cases": {}, "quality": rows}
 
 
@@ -339,19 +397,21 @@ def bench_verdict(quick: bool = False) -> dict:
     group, rows = {}, []
     for space, W in motions.items():
         for method in METHODS:
-            group[f"{method:<9} {space:<5} plan"] = (
-                lambda m=method, W=W, space=space: plan(m, W, space=space, samples=1000,
-                                                        on_violation="report"))
-            group[f"{method:<9} {space:<5} sampled"] = (
-                lambda m=method, W=W, space=space: sampled_plan(m, W, space, 1000))
+            group[f"{method:<9} {space:<5} plan"] = lambda m=method, W=W, space=space: plan(
+                m, W, space=space, samples=1000, on_violation="report"
+            )
+            group[f"{method:<9} {space:<5} sampled"] = lambda m=method, W=W, space=space: (
+                sampled_plan(m, W, space, 1000)
+            )
             rows.append((method, space))
     timed = time_interleaved(group, 5 if quick else 40)
     comparison = []
     for method, space in rows:
         full = timed[f"{method:<9} {space:<5} plan"]["median"]
         old = timed[f"{method:<9} {space:<5} sampled"]["median"]
-        comparison.append({"method": method, "space": space, "plan": full, "sampled": old,
-                           "ratio": full / old})
+        comparison.append(
+            {"method": method, "space": space, "plan": full, "sampled": old, "ratio": full / old}
+        )
     return {"cases": timed, "verdict": comparison}
 
 
@@ -382,10 +442,10 @@ def sampled_plan(method: str, W, space: str, samples: int):
         q, c, _ = ik_jets(arm, P, pitch, 0.0)
         angles = np.unwrap(q[0], axis=0)
         start = angles[:1]
-        angles = angles + 2 * np.pi * np.round(((start - lo) % (2 * np.pi) + lo - start)
-                                               / (2 * np.pi))
-        ok = (np.abs(c[0, :, 0]) < 1)[:, None] & np.all((angles >= lo) & (angles <= hi),
-                                                         axis=2)
+        angles = angles + 2 * np.pi * np.round(
+            ((start - lo) % (2 * np.pi) + lo - start) / (2 * np.pi)
+        )
+        ok = (np.abs(c[0, :, 0]) < 1)[:, None] & np.all((angles >= lo) & (angles <= hi), axis=2)
         whole = ok.all(axis=0)
         if whole.any():
             return t, angles[:, int(np.argmax(whole))]

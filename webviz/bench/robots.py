@@ -37,8 +37,11 @@ def bench_robots(quick: bool = False, robots=None) -> dict:
     from ..laws import LAWS, METHODS
     from ..planning import plan
 
-    names = list(robots) if robots else [r for r in DEFAULT_ROBOTS
-                                         if r is None or r in installed.names()]
+    names = (
+        list(robots)
+        if robots
+        else [r for r in DEFAULT_ROBOTS if r is None or r in installed.names()]
+    )
     cases, rows, notes = {}, [], []
     for name in names:
         arm = load_arm(name)
@@ -47,8 +50,12 @@ def bench_robots(quick: bool = False, robots=None) -> dict:
         lo = np.where(np.isfinite(arm.limits[:, 0]), arm.limits[:, 0], -np.pi)
         hi = np.where(np.isfinite(arm.limits[:, 1]), arm.limits[:, 1], np.pi)
         q = rng.uniform(lo, hi, (10_000, arm.dof))
-        cases.update(time_interleaved({f"{label}: fk, 10000 configurations":
-                                       lambda arm=arm, q=q: fk(arm, q)}, 5 if quick else 30))
+        cases.update(
+            time_interleaved(
+                {f"{label}: fk, 10000 configurations": lambda arm=arm, q=q: fk(arm, q)},
+                5 if quick else 30,
+            )
+        )
         poses = fk(arm, q[: 200 if quick else 2000])
         seconds, converged, iterations = [], 0, []
         for T in poses:
@@ -65,9 +72,18 @@ def bench_robots(quick: bool = False, robots=None) -> dict:
         group = {}
         for space in ("joint", "task"):
             for method in METHODS:
+
                 def case(m=method, space=space, W=W, arm=arm):
-                    return plan(m, W, arm=arm, space=space, samples=1000,
-                                via=LAWS[m].vias[-1], on_violation="report")
+                    return plan(
+                        m,
+                        W,
+                        arm=arm,
+                        space=space,
+                        samples=1000,
+                        via=LAWS[m].vias[-1],
+                        on_violation="report",
+                    )
+
                 try:
                     case()
                 except WebvizError as exc:
@@ -78,6 +94,14 @@ def bench_robots(quick: bool = False, robots=None) -> dict:
         cases.update(timed)
         for key, st in timed.items():
             method, space = key.split("plan ")[1].split()[:2]
-            rows.append({"robot": label, "dof": arm.dof, "method": method, "space": space,
-                         "median": st["median"], "p90": st["p90"]})
+            rows.append(
+                {
+                    "robot": label,
+                    "dof": arm.dof,
+                    "method": method,
+                    "space": space,
+                    "median": st["median"],
+                    "p90": st["p90"],
+                }
+            )
     return {"cases": cases, "robots": rows, "notes": notes}

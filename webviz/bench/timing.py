@@ -20,8 +20,9 @@ def _stats(seconds: list[float]) -> dict:
     }
 
 
-def time_interleaved(cases: dict[str, Callable[[], object]], rounds: int,
-                     warmup: int = 2) -> dict[str, dict]:
+def time_interleaved(
+    cases: dict[str, Callable[[], object]], rounds: int, warmup: int = 2
+) -> dict[str, dict]:
     """Time each callable ``rounds`` times, round-robin, after ``warmup`` untimed rounds."""
     for _ in range(warmup):
         for f in cases.values():

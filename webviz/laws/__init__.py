@@ -37,4 +37,5 @@ def get_law(name: str) -> Law:
         return LAWS[name]
     except (KeyError, TypeError):
         raise InvalidInputError(
-            f"unknown method {name!r}; choose one of: {', '.join(METHODS)}") from None
+            f"unknown method {name!r}; choose one of: {', '.join(METHODS)}"
+        ) from None

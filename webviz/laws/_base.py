@@ -84,8 +84,10 @@ def limited_durations(T_min: np.ndarray, duration: float | None, method: str) ->
         return T_min
     total = float(T_min.sum())
     if duration < total * (1 - 1e-12):
-        raise InfeasibleError(f"duration = {duration:g} s is too short for {method} within "
-                              f"the limits: the minimum is {total:.6g} s")
+        raise InfeasibleError(
+            f"duration = {duration:g} s is too short for {method} within "
+            f"the limits: the minimum is {total:.6g} s"
+        )
     T = np.maximum(split_duration(duration, T_min), T_min)
     T[-1] = duration - T[:-1].sum()
     return T
@@ -112,13 +114,15 @@ def limit_factor(pp: PiecewisePoly, limits: ResolvedLimits, orders=(1, 2, 3)) ->
     return k
 
 
-def fastest_by_search(build: Callable[[float], PiecewisePoly], limits: ResolvedLimits,
-                      orders=(1, 2, 3)) -> PiecewisePoly:
+def fastest_by_search(
+    build: Callable[[float], PiecewisePoly], limits: ResolvedLimits, orders=(1, 2, 3)
+) -> PiecewisePoly:
     """The fastest ``build(k)`` (segment durations scaled by k) within the limits, by bisection.
 
     For laws whose shape changes with time scaling (given non-zero boundary velocities): the
     peaks are no longer a power law in k. Assumes feasibility is monotone in k.
     """
+
     def ratio(k):
         pp = build(k)
         return max(float(np.max(pp.peaks(nu)[0] / limits[nu])) for nu in orders), pp
@@ -130,8 +134,10 @@ def fastest_by_search(build: Callable[[float], PiecewisePoly], limits: ResolvedL
         lo, hi = hi, hi * 2.0
         grow += 1
         if grow > 60:
-            raise InfeasibleError("no duration keeps this motion within the limits: the given "
-                                  "boundary velocities or accelerations exceed them")
+            raise InfeasibleError(
+                "no duration keeps this motion within the limits: the given "
+                "boundary velocities or accelerations exceed them"
+            )
         r, pp = ratio(hi)
     best = pp
     for _ in range(60):

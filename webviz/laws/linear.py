@@ -29,6 +29,13 @@ def build(spec: LawInput) -> Built:
     return PiecewisePoly(x, c), x, {}
 
 
-LAW = Law(name="linear", build=build, vias=("pass",), boundary=(),
-          respects_limits=False, summary="constant velocity per segment; impulsive acceleration",
-          uses=("vel",), monotone=("pass",))
+LAW = Law(
+    name="linear",
+    build=build,
+    vias=("pass",),
+    boundary=(),
+    respects_limits=False,
+    summary="constant velocity per segment; impulsive acceleration",
+    uses=("vel",),
+    monotone=("pass",),
+)

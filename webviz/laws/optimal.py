@@ -50,8 +50,9 @@ DEFAULT_GRID = 1000
 MIN_GRID = 10
 MAX_GRID = 100_000  # 10x this would take minutes and gigabytes
 ACTIVE = 0.99  # a constraint is named as limiting where it is used to at least this share
-GRID = Option("grid", DEFAULT_GRID, "grid intervals along the path", minimum=MIN_GRID,
-              maximum=MAX_GRID)
+GRID = Option(
+    "grid", DEFAULT_GRID, "grid intervals along the path", minimum=MIN_GRID, maximum=MAX_GRID
+)
 
 
 def _path(q: np.ndarray, knots: str):
@@ -105,8 +106,9 @@ def _lines(d1, d2, ds, v, a):
 def _compose(spline: CubicSpline, s, x, u, dt):
     """q(s(t)) on each interval as degree-6 polynomials in local time: (N, 7, D)."""
     knots = spline.x
-    piece = np.clip(np.searchsorted(knots, 0.5 * (s[:-1] + s[1:]), side="right") - 1,
-                    0, len(knots) - 2)
+    piece = np.clip(
+        np.searchsorted(knots, 0.5 * (s[:-1] + s[1:]), side="right") - 1, 0, len(knots) - 2
+    )
     c = spline.c[::-1, piece, :]  # (4, N, D) ascending in sigma = s - knot
     a0 = (s[:-1] - knots[piece])[:, None]
     a1 = np.sqrt(x[:-1])[:, None]
@@ -122,7 +124,7 @@ def _compose(spline: CubicSpline, s, x, u, dt):
         out += power * c[k][:, None, :]
         if k < 3:
             nxt = np.zeros_like(power)
-            nxt[:, : 7] += power * a0[:, None]
+            nxt[:, :7] += power * a0[:, None]
             nxt[:, 1:] += power[:, :-1] * a1[:, None]
             nxt[:, 2:] += power[:, :-2] * a2[:, None]
             power = nxt
@@ -141,7 +143,8 @@ def build(spec: LawInput) -> Built:
         i = int(np.argmin(speed[1:-1])) + 1
         raise InvalidInputError(
             f"the path through the waypoints has a cusp (it stops and turns back) at "
-            f"s = {s[i]:.4g} of {knots[-1]:.4g}; move or remove a waypoint")
+            f"s = {s[i]:.4g} of {knots[-1]:.4g}; move or remove a waypoint"
+        )
     ds = np.diff(s)
     N = len(ds)
     xv, xmax, lo_a, lo_b, up_a = _lines(d1, d2, ds, vmax, amax)  # both lines share the slope
@@ -158,11 +161,17 @@ def build(spec: LawInput) -> Built:
     active = np.isfinite(lo_a)
     den = 1.0 + h2[:, None] * lo_b
     rows = []  # per interval, its active lines: (k, den, 2 ds lo_a, 2 ds up_a, lo_a, up_a, b)
-    for i, (act, dn, la, ua, b) in enumerate(zip(active.tolist(), den.tolist(), lo_a.tolist(),
-                                                 up_a.tolist(), lo_b.tolist())):
+    for i, (act, dn, la, ua, b) in enumerate(
+        zip(active.tolist(), den.tolist(), lo_a.tolist(), up_a.tolist(), lo_b.tolist())
+    ):
         h = float(h2[i])
-        rows.append([(k, dn[k], h * la[k], h * ua[k], la[k], ua[k], b[k])
-                     for k in range(len(act)) if act[k]])
+        rows.append(
+            [
+                (k, dn[k], h * la[k], h * ua[k], la[k], ua[k], b[k])
+                for k in range(len(act))
+                if act[k]
+            ]
+        )
     xm = xmax.tolist()
     for i in range(N - 1, -1, -1):
         top, bottom, arg = xm[i], 0.0, -1
@@ -185,8 +194,10 @@ def build(spec: LawInput) -> Built:
             elif nhi < hla or nlo > hua:
                 top = -1.0
         if top < bottom:
-            raise InfeasibleError(f"the path cannot be followed within the limits near "
-                                  f"s = {s[i]:.4g} of {knots[-1]:.4g}")
+            raise InfeasibleError(
+                f"the path cannot be followed within the limits near "
+                f"s = {s[i]:.4g} of {knots[-1]:.4g}"
+            )
         xlo[i], xhi[i], why[i] = bottom, top, arg
     if xlo[0] > xhi[0]:
         raise InfeasibleError("the path cannot start within the limits")
@@ -234,8 +245,9 @@ def build(spec: LawInput) -> Built:
     sd = np.sqrt(x)
     dt = 2.0 * ds / (sd[:-1] + sd[1:])
     if not np.all(np.isfinite(dt)) or np.any(dt <= 0):
-        raise InfeasibleError("the time scaling degenerated (a zero-speed interval); "
-                              "try a finer grid")
+        raise InfeasibleError(
+            "the time scaling degenerated (a zero-speed interval); try a finer grid"
+        )
     t = np.concatenate([[0.0], np.cumsum(dt)])
     pp = PiecewisePoly(t, _compose(spline, s, x, u, dt))
 
@@ -250,7 +262,8 @@ def build(spec: LawInput) -> Built:
         if spec.duration < pp.duration * (1 - 1e-12):
             raise InfeasibleError(
                 f"duration = {spec.duration:g} s is too short for optimal within the limits: "
-                f"the minimum is {pp.duration:.6g} s")
+                f"the minimum is {pp.duration:.6g} s"
+            )
         pp = pp.scaled(spec.duration / pp.duration)
         pp.x[-1] = spec.duration
     scale = pp.duration / t[-1]
@@ -281,18 +294,30 @@ def _intervals(t, kind, axis, used):
     out = []
     start = None
     for i in range(len(kind) + 1):
-        same = (start is not None and i < len(kind) and used[i] and kind[i] == kind[start]
-                and axis[i] == axis[start])
+        same = (
+            start is not None
+            and i < len(kind)
+            and used[i]
+            and kind[i] == kind[start]
+            and axis[i] == axis[start]
+        )
         if start is not None and not same:
-            out.append((float(t[start]), float(t[i]), ("vel", "acc")[kind[start]],
-                        int(axis[start])))
+            out.append(
+                (float(t[start]), float(t[i]), ("vel", "acc")[kind[start]], int(axis[start]))
+            )
             start = None
         if start is None and i < len(kind) and used[i]:
             start = i
     return tuple(out)
 
 
-LAW = Law(name="optimal", build=build, vias=("pass",), boundary=(), respects_limits=True,
-          summary="time-optimal along the spline path (TOPP-RA), within vel/acc limits",
-          options=(GRID, KNOTS),
-          uses=("vel", "acc"))
+LAW = Law(
+    name="optimal",
+    build=build,
+    vias=("pass",),
+    boundary=(),
+    respects_limits=True,
+    summary="time-optimal along the spline path (TOPP-RA), within vel/acc limits",
+    options=(GRID, KNOTS),
+    uses=("vel", "acc"),
+)

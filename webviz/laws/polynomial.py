@@ -82,8 +82,10 @@ def rest_times(n: int, dq: np.ndarray, limits) -> np.ndarray:
     """Minimum rest-to-rest duration of each segment (S,) for distances dq (S, D)."""
     cv, ca, cj = rest_peaks(n)
     d = np.abs(dq)
-    T = np.maximum(np.maximum(d * (cv / limits.vel), np.sqrt(d * (ca / limits.acc))),
-                   np.cbrt(d * (cj / limits.jerk)))
+    T = np.maximum(
+        np.maximum(d * (cv / limits.vel), np.sqrt(d * (ca / limits.acc))),
+        np.cbrt(d * (cj / limits.jerk)),
+    )
     return T.max(axis=1)
 
 
@@ -147,8 +149,15 @@ def _build(n: int, spec: LawInput) -> Built:
 def _law(name: str, n: int, summary: str) -> Law:
     m = (n - 1) // 2
     boundary = tuple(f"{k}{e}" for k in ("v", "a", "j")[:m] for e in "01")
-    return Law(name=name, build=lambda spec: _build(n, spec), vias=("stop", "pass"),
-               boundary=boundary, respects_limits=False, summary=summary, monotone=("stop",))
+    return Law(
+        name=name,
+        build=lambda spec: _build(n, spec),
+        vias=("stop", "pass"),
+        boundary=boundary,
+        respects_limits=False,
+        summary=summary,
+        monotone=("stop",),
+    )
 
 
 CUBIC = _law("cubic", 3, "cubic segments: continuous velocity, linear acceleration")

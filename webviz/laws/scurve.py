@@ -165,11 +165,23 @@ def _axis_coefficients(phases, q, x):
             k += 1
         t0, p, v, acc, jk = states[k]
         h = x[i] - t0
-        out.append((p + v * h + acc * h * h / 2 + jk * h * h * h / 6,
-                    v + acc * h + jk * h * h / 2, (acc + jk * h) / 2, jk / 6))
+        out.append(
+            (
+                p + v * h + acc * h * h / 2 + jk * h * h * h / 6,
+                v + acc * h + jk * h * h / 2,
+                (acc + jk * h) / 2,
+                jk / 6,
+            )
+        )
     return np.array(out)
 
 
-LAW = Law(name="scurve", build=build, vias=("stop",), boundary=(), respects_limits=True,
-          summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised",
-          monotone=("stop",))
+LAW = Law(
+    name="scurve",
+    build=build,
+    vias=("stop",),
+    boundary=(),
+    respects_limits=True,
+    summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised",
+    monotone=("stop",),
+)

@@ -20,10 +20,15 @@ from ..errors import InvalidInputError
 from ..ppoly import PiecewisePoly
 from ._base import Built, Law, LawInput, Option, fastest_by_search, limit_factor
 
-BC = Option("bc", "clamped", "end conditions: rest at both ends (clamped) or zero "
-            "acceleration there (natural)", choices=("clamped", "natural"))
-KNOTS = Option("knots", "chord", "knot spacing: by chord length or uniform",
-               choices=("chord", "uniform"))
+BC = Option(
+    "bc",
+    "clamped",
+    "end conditions: rest at both ends (clamped) or zero acceleration there (natural)",
+    choices=("clamped", "natural"),
+)
+KNOTS = Option(
+    "knots", "chord", "knot spacing: by chord length or uniform", choices=("chord", "uniform")
+)
 
 
 def _knots(q: np.ndarray, kind: str) -> np.ndarray:
@@ -40,8 +45,9 @@ def build(spec: LawInput) -> Built:
     q = spec.waypoints
     bc = spec.options.get("bc", BC.default)
     if bc == "natural" and spec.boundary:
-        raise InvalidInputError("a natural spline sets its own end velocities; "
-                                "give v0 / v1 with bc='clamped'")
+        raise InvalidInputError(
+            "a natural spline sets its own end velocities; give v0 / v1 with bc='clamped'"
+        )
     u = _knots(q, spec.options.get("knots", KNOTS.default))
     zero = np.zeros(q.shape[1])
     v0, v1 = spec.boundary.get("v0", zero), spec.boundary.get("v1", zero)
@@ -65,6 +71,12 @@ def build(spec: LawInput) -> Built:
     return pp, pp.x, {}
 
 
-LAW = Law(name="spline", build=build, vias=("pass",), boundary=("v0", "v1"),
-          respects_limits=False, summary="C2 cubic spline through all waypoints",
-          options=(BC, KNOTS))
+LAW = Law(
+    name="spline",
+    build=build,
+    vias=("pass",),
+    boundary=("v0", "v1"),
+    respects_limits=False,
+    summary="C2 cubic spline through all waypoints",
+    options=(BC, KNOTS),
+)

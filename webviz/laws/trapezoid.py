@@ -59,14 +59,23 @@ def build(spec: LawInput) -> Built:
     q0, q1 = q[k], q[k + 1]
     accel, cruise = tau_mid < b, tau_mid < Tk - b
     rest = Tk - tau
-    pos = np.where(accel, q0 + s * 0.5 * a * tau**2,
-                   np.where(cruise, q0 + s * (0.5 * a * b**2 + v * (tau - b)),
-                            q1 - s * 0.5 * a * rest**2))
+    pos = np.where(
+        accel,
+        q0 + s * 0.5 * a * tau**2,
+        np.where(cruise, q0 + s * (0.5 * a * b**2 + v * (tau - b)), q1 - s * 0.5 * a * rest**2),
+    )
     speed = np.where(accel, s * a * tau, np.where(cruise, s * v, s * a * rest))
     half_acc = np.where(accel, 0.5 * s * a, np.where(cruise, 0.0, -0.5 * s * a))
     return PiecewisePoly(x, np.stack([pos, speed, half_acc], axis=1)), times, {}
 
 
-LAW = Law(name="trapezoid", build=build, vias=("stop",), boundary=(), respects_limits=True,
-          summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits",
-          uses=("vel", "acc"), monotone=("stop",))
+LAW = Law(
+    name="trapezoid",
+    build=build,
+    vias=("stop",),
+    boundary=(),
+    respects_limits=True,
+    summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits",
+    uses=("vel", "acc"),
+    monotone=("stop",),
+)

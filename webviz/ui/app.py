@@ -31,8 +31,9 @@ class App:
         self.arm = arm
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
-        server.gui.configure_theme(show_share_button=False, control_width="large",
-                                   titlebar_content=None)
+        server.gui.configure_theme(
+            show_share_button=False, control_width="large", titlebar_content=None
+        )
         size = max(0.5, 2.0 * float(np.linalg.norm(fk(arm, start_pose(arm))[:3, 3])))
         server.initial_camera.position = (0.95 * size, -0.7 * size, 0.7 * size)
         server.initial_camera.look_at = (0.2 * size, 0.0, 0.35 * size)
@@ -41,11 +42,15 @@ class App:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         session = Session(
-            client, self.arm,
+            client,
+            self.arm,
             notify=lambda title, body: client.add_notification(
-                title, body, color="red", auto_close_seconds=8.0),
-            download=lambda name, data: client.send_file_download(name, data,
-                                                                  save_immediately=True))
+                title, body, color="red", auto_close_seconds=8.0
+            ),
+            download=lambda name, data: client.send_file_download(
+                name, data, save_immediately=True
+            ),
+        )
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -67,8 +72,7 @@ class App:
         self.server.stop()
 
 
-def start(host: str = "127.0.0.1", port: int = 8080,
-          robot: Arm | str | Path | None = None) -> App:
+def start(host: str = "127.0.0.1", port: int = 8080, robot: Arm | str | Path | None = None) -> App:
     """Start the server (not blocking) and return the App. ``robot``: an Arm, or what
     ``load_arm`` takes (a URDF path or a robot name; default webviz's arm), loaded first."""
     arm = robot if isinstance(robot, Arm) else load_arm(robot)
@@ -81,8 +85,7 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def serve(host: str = "127.0.0.1", port: int = 8080,
-          robot: Arm | str | Path | None = None) -> int:
+def serve(host: str = "127.0.0.1", port: int = 8080, robot: Arm | str | Path | None = None) -> int:
     """Run the app until Ctrl-C. Prints the URL it really listens on."""
     app = start(host, port, robot)
     print(f"webviz is running at {app.url}  (Ctrl-C to stop)", flush=True)

@@ -26,8 +26,7 @@ from ..trajectory import Trajectory
 
 QUANTITIES = ("pos", "vel", "acc", "jerk")
 TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
-PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22",
-           "#17becf")
+PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
 SEED_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
 DEG = math.degrees(1.0)
 MM_PER_DEG = 1000.0 / DEG  # a sliding joint's display number per revolute one (mm vs deg)
@@ -157,8 +156,9 @@ def ik_solutions(arm: Arm, T, q, numeric: bool) -> tuple[np.ndarray, str]:
         if not numeric:
             return ik(arm, T), "analytic"
     r = ik_numeric(arm, T, q0=q, restarts=10)
-    kind = "numerical" if r.solved == "pose" or arm.family is not None else \
-        f"numerical ({r.solved})"  # (the family's target is one it can hold exactly)
+    kind = (
+        "numerical" if r.solved == "pose" or arm.family is not None else f"numerical ({r.solved})"
+    )  # (the family's target is one it can hold exactly)
     return (r.q[None] if r.converged else np.zeros((0, arm.dof))), kind
 
 
@@ -168,15 +168,20 @@ def why_unreachable(arm: Arm, T) -> str:
         shoulder = np.array([0.0, 0.0, arm.family.lengths[0]])
         dist = float(np.linalg.norm(T[:3, 3] - shoulder))
         if dist > arm.family.reach:
-            return (f"{dist:.3f} m from the shoulder, beyond the arm's "
-                    f"{arm.family.reach:.3f} m reach.")
+            return (
+                f"{dist:.3f} m from the shoulder, beyond the arm's {arm.family.reach:.3f} m reach."
+            )
         return "no solution within the joint limits for this position and approach pitch."
     r = ik_numeric(arm, T, restarts=20)
     if r.position_error > 1e-6:
-        return (f"no configuration within the joint limits reaches it: the nearest found is "
-                f"{1000 * r.position_error:.1f} mm away.")
-    return (f"the position is reachable, but not with this orientation (the nearest found is "
-            f"{math.degrees(r.orientation_error):.1f} deg off).")
+        return (
+            f"no configuration within the joint limits reaches it: the nearest found is "
+            f"{1000 * r.position_error:.1f} mm away."
+        )
+    return (
+        f"the position is reachable, but not with this orientation (the nearest found is "
+        f"{math.degrees(r.orientation_error):.1f} deg off)."
+    )
 
 
 def jog(arm: Arm, q, direction: str, step: float = 0.01) -> tuple[np.ndarray, float]:
@@ -189,8 +194,9 @@ def jog(arm: Arm, q, direction: str, step: float = 0.01) -> tuple[np.ndarray, fl
     q = np.asarray(q, dtype=float).copy()
     start = fk(arm, q)[:3, 3]
     for _ in range(10):
-        q = np.clip(q + resolved_rate(arm, q, v / 10, damping=1e-3), arm.limits[:, 0],
-                    arm.limits[:, 1])
+        q = np.clip(
+            q + resolved_rate(arm, q, v / 10, damping=1e-3), arm.limits[:, 0], arm.limits[:, 1]
+        )
     moved = float((fk(arm, q)[:3, 3] - start) @ v[:3]) / step
     return q, moved
 
@@ -203,12 +209,20 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
     law = LAWS[settings.method]
     via = settings.via if settings.via in law.vias else law.vias[0]
     t0 = time.perf_counter()
-    traj = plan(settings.method, W, kind="position", space=settings.space, arm=arm,
-                duration=None if settings.fastest else settings.duration,
-                samples=settings.samples, via=via, q_start=q_start,
-                pitch=settings.pitch if arm.family is not None else None,
-                limits=limits_for(arm, settings),
-                on_violation="report")  # the lab shows what overshoots; it does not hide it
+    traj = plan(
+        settings.method,
+        W,
+        kind="position",
+        space=settings.space,
+        arm=arm,
+        duration=None if settings.fastest else settings.duration,
+        samples=settings.samples,
+        via=via,
+        q_start=q_start,
+        pitch=settings.pitch if arm.family is not None else None,
+        limits=limits_for(arm, settings),
+        on_violation="report",
+    )  # the lab shows what overshoots; it does not hide it
     ground = [v for v in traj.verdict.violations if v.quantity == "ground"]
     if ground:  # not a limit to compare against: the arm would hit the floor
         more = f" (and {len(ground) - 1} more)" if len(ground) > 1 else ""
@@ -250,8 +264,9 @@ def limits_table(outcome: Outcome) -> str:
     space a second table gives the robot's joints against their own limits."""
     m, traj = outcome.metrics, outcome.traj
     k = axis_scales(traj)
-    head = "".join(f"<th>{q} ({units(traj.space, q, traj.arm)})</th>"
-                   for q in ("vel", "acc", "jerk"))
+    head = "".join(
+        f"<th>{q} ({units(traj.space, q, traj.arm)})</th>" for q in ("vel", "acc", "jerk")
+    )
     rows = [f"<tr><th>axis</th>{head}</tr>"]
     for i, name in enumerate(traj.axis_names):
         cells = []
@@ -264,7 +279,7 @@ def limits_table(outcome: Outcome) -> str:
             style = f" {RED}" if pct > 100 + 1e-7 else ""
             cells.append(f"<td{style}>{text}</td>")
         rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
-    html = (TABLE + "".join(rows) + "</table>")
+    html = TABLE + "".join(rows) + "</table>"
     if traj.space == "task" and m.joint_percent:
         quantities = [q for q in ("vel", "acc", "jerk") if q in m.joint_percent]
         head = "".join(f"<th>{q} ({units('joint', q, traj.arm)})</th>" for q in quantities)
@@ -277,8 +292,10 @@ def limits_table(outcome: Outcome) -> str:
                 style = f" {RED}" if pct > 100 + 1e-7 else ""
                 cells.append(f"<td{style}>{pct:.0f} % ({_num(m.joint_peak[q][i] * kj[i])})</td>")
             rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
-        html += ("<p style='font-size:0.8em;margin:0.4em 0 0'>The robot's joints, against "
-                 "their own limits:</p>" + TABLE + "".join(rows) + "</table>")
+        html += (
+            "<p style='font-size:0.8em;margin:0.4em 0 0'>The robot's joints, against "
+            "their own limits:</p>" + TABLE + "".join(rows) + "</table>"
+        )
     return html
 
 
@@ -325,8 +342,10 @@ def limiting_text(outcome: Outcome) -> str:
 
 def summary_text(outcome: Outcome) -> str:
     traj = outcome.traj
-    return (f"**{traj.method}**, {traj.space} space, via {outcome.via}: duration "
-            f"**{traj.duration:.3f} s**, planned in {outcome.seconds * 1e3:.1f} ms")
+    return (
+        f"**{traj.method}**, {traj.space} space, via {outcome.via}: duration "
+        f"**{traj.duration:.3f} s**, planned in {outcome.seconds * 1e3:.1f} ms"
+    )
 
 
 @dataclass(frozen=True)
@@ -336,8 +355,9 @@ class CompareRow:
     error: str = ""
 
 
-def compare(arm: Arm, waypoints, settings: Settings, methods, q_start=None,
-            known: Outcome | None = None) -> list[CompareRow]:
+def compare(
+    arm: Arm, waypoints, settings: Settings, methods, q_start=None, known: Outcome | None = None
+) -> list[CompareRow]:
     """The same waypoints, limits and space with each of ``methods``; a failure is a row.
     ``known``: an outcome already computed with ``settings`` (its method is not planned again)."""
     rows = []
@@ -346,9 +366,12 @@ def compare(arm: Arm, waypoints, settings: Settings, methods, q_start=None,
             rows.append(CompareRow(method, known))
             continue
         try:
-            rows.append(CompareRow(method, compute(arm, waypoints, replace(settings,
-                                                                          method=method),
-                                                   q_start=q_start)))
+            rows.append(
+                CompareRow(
+                    method,
+                    compute(arm, waypoints, replace(settings, method=method), q_start=q_start),
+                )
+            )
         except WebvizError as exc:
             rows.append(CompareRow(method, None, str(exc)))
     return rows
@@ -358,15 +381,18 @@ def compare_table(rows: list[CompareRow]) -> str:
     """HTML: duration, peak use of each limit, ISJ, LDLJ, SPARC and planning time per method."""
     if not rows:
         return "<p>Tick methods above to compare them on the current waypoints and limits.</p>"
-    head = ("<tr><th></th><th>method</th><th>T (s)</th><th>vel %</th><th>acc %</th>"
-            "<th>jerk %</th><th>limits</th><th>ISJ</th><th>LDLJ</th><th>SPARC</th>"
-            "<th>ms</th></tr>")
+    head = (
+        "<tr><th></th><th>method</th><th>T (s)</th><th>vel %</th><th>acc %</th>"
+        "<th>jerk %</th><th>limits</th><th>ISJ</th><th>LDLJ</th><th>SPARC</th>"
+        "<th>ms</th></tr>"
+    )
     body = []
     for i, row in enumerate(rows):
         swatch = f'<td style="color:{COMPARE_COLORS[i % len(COMPARE_COLORS)]}">■</td>'
         if row.outcome is None:
-            body.append(f"<tr>{swatch}<td>{row.method}</td><td colspan=9 {RED}>"
-                        f"{row.error}</td></tr>")
+            body.append(
+                f"<tr>{swatch}<td>{row.method}</td><td colspan=9 {RED}>{row.error}</td></tr>"
+            )
             continue
         o = row.outcome
         m, q = o.metrics, quality(o.traj)
@@ -376,18 +402,30 @@ def compare_table(rows: list[CompareRow]) -> str:
                 cells.append(f"<span {RED}>∞</span>")
             else:
                 pct = float(m.percent[name].max())
-                cells.append(f"<span {RED}>{pct:.0f}</span>" if pct > 100 + 1e-7
-                             else f"{pct:.0f}")
+                cells.append(f"<span {RED}>{pct:.0f}</span>" if pct > 100 + 1e-7 else f"{pct:.0f}")
         n = len(m.violations)
         cells.append(f"<span {RED}>{n} ✗</span>" if n else "✓")
         cells += [f"{q.isj:.3g}", f"{q.ldlj:.2f}", f"{q.sparc:.3f}", f"{o.seconds * 1e3:.1f}"]
-        body.append(f"<tr>{swatch}<td>{row.method}</td>" + "".join(f"<td>{c}</td>" for c in cells)
-                    + "</tr>")
-    return ('<table style="width:100%;font-size:0.8em;border-collapse:collapse">' + head
-            + "".join(body) + "</table><p style='font-size:0.75em'>∞: impulsive (a jump in "
-            "the derivative below). limits: how many limits of the plan or the robot it breaks "
-            "(see Limits). LDLJ, SPARC: closer to 0 is smoother.</p>")
+        body.append(
+            f"<tr>{swatch}<td>{row.method}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+        )
+    return (
+        '<table style="width:100%;font-size:0.8em;border-collapse:collapse">'
+        + head
+        + "".join(body)
+        + "</table><p style='font-size:0.75em'>∞: impulsive (a jump in "
+        "the derivative below). limits: how many limits of the plan or the robot it breaks "
+        "(see Limits). LDLJ, SPARC: closer to 0 is smoother.</p>"
+    )
 
 
-COMPARE_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-                  "#e377c2", "#17becf")
+COMPARE_COLORS = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#2ca02c",
+    "#d62728",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#17becf",
+)

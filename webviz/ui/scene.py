@@ -35,8 +35,7 @@ class Scene:
         self.urdf = None
         self.note = ""
         self.tool_frame = sc.add_frame("/tool_frame", axes_length=0.05, axes_radius=0.003)
-        self.now_marker = sc.add_icosphere("/now", radius=0.008, color=(255, 200, 0),
-                                           visible=False)
+        self.now_marker = sc.add_icosphere("/now", radius=0.008, color=(255, 200, 0), visible=False)
         self.path = None
         self.compare_paths: dict = {}
         self.ik_gizmo = sc.add_transform_controls("/ik_target", scale=0.12, visible=False)
@@ -67,8 +66,9 @@ class Scene:
         span = max(1.2, round(2.0 * size, 1))
         if self.grid is not None:
             self.grid.remove()
-        self.grid = self.sc.add_grid("/ground", width=span, height=span, cell_size=0.05,
-                                     section_size=0.25, plane="xy")
+        self.grid = self.sc.add_grid(
+            "/ground", width=span, height=span, cell_size=0.05, section_size=0.25, plane="xy"
+        )
         self.ik_gizmo.scale = max(0.05, 0.12 * size)
 
     def show_q(self, q: np.ndarray, marker: bool = False) -> None:
@@ -91,12 +91,17 @@ class Scene:
             h.remove()
         self.handles = []
         for i, (p, ok) in enumerate(zip(points, flags)):
-            g = self.sc.add_transform_controls(f"/waypoints/wp{i}", scale=0.05,
-                                               disable_rotations=True, position=p)
-            self.sc.add_icosphere(f"/waypoints/wp{i}/ball", radius=0.01,
-                                  color=OK_GREEN if ok else BAD_RED)
-            self.sc.add_label(f"/waypoints/wp{i}/label", f"{i + 1}" + ("" if ok else " ✗"),
-                              position=(0.0, 0.0, 0.025))
+            g = self.sc.add_transform_controls(
+                f"/waypoints/wp{i}", scale=0.05, disable_rotations=True, position=p
+            )
+            self.sc.add_icosphere(
+                f"/waypoints/wp{i}/ball", radius=0.01, color=OK_GREEN if ok else BAD_RED
+            )
+            self.sc.add_label(
+                f"/waypoints/wp{i}/label",
+                f"{i + 1}" + ("" if ok else " ✗"),
+                position=(0.0, 0.0, 0.025),
+            )
             g.on_update(lambda event, i=i: self.on_drag(i, event.target.position, event.phase))
             self.handles.append(g)
 
@@ -105,11 +110,15 @@ class Scene:
         tool = np.asarray(traj.tool)
         pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
         bad = model.violation_mask(traj)
-        colors = np.where((bad[:-1] | bad[1:])[:, None, None], np.array(PATH_RED, np.uint8),
-                          np.array(PATH_ORANGE, np.uint8))
+        colors = np.where(
+            (bad[:-1] | bad[1:])[:, None, None],
+            np.array(PATH_RED, np.uint8),
+            np.array(PATH_ORANGE, np.uint8),
+        )
         colors = np.broadcast_to(colors, pts.shape).astype(np.uint8)
-        self.path = self.sc.add_line_segments("/path", pts, colors=colors, thickness=3.0,
-                                              thickness_units="screen")
+        self.path = self.sc.add_line_segments(
+            "/path", pts, colors=colors, thickness=3.0, thickness_units="screen"
+        )
 
     def draw_compare(self, rows) -> None:
         shown = set()
@@ -119,10 +128,10 @@ class Scene:
             tool = np.asarray(row.outcome.traj.tool)
             pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
             color = model.COMPARE_COLORS[i % len(model.COMPARE_COLORS)]
-            rgb = tuple(int(color[k:k + 2], 16) for k in (1, 3, 5))
+            rgb = tuple(int(color[k : k + 2], 16) for k in (1, 3, 5))
             self.compare_paths[row.method] = self.sc.add_line_segments(
-                f"/compare/{row.method}", pts, colors=rgb, thickness=2.0,
-                thickness_units="screen")
+                f"/compare/{row.method}", pts, colors=rgb, thickness=2.0, thickness_units="screen"
+            )
             shown.add(row.method)
         for method in list(self.compare_paths):
             if method not in shown:

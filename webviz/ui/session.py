@@ -47,15 +47,24 @@ class Session:
         self.frames = 0  # playback frames drawn
         self._local = threading.local()  # see quiet
         self._closed = threading.Event()
-        self.scene = Scene(target, arm, size=self.state.size, on_click=self.on_scene_click,
-                           on_drag=self.on_waypoint_drag, on_ik=self.solve_ik)
+        self.scene = Scene(
+            target,
+            arm,
+            size=self.state.size,
+            on_click=self.on_scene_click,
+            on_drag=self.on_waypoint_drag,
+            on_ik=self.solve_ik,
+        )
         self._build_gui()
         self._refresh_waypoints()
         self._show_q()
         if self.scene.note:
             self._error("Meshes", self.scene.note)
-        self.planner = Planner(self.replan_now, lambda exc: self._error(
-            "Unexpected error", f"{type(exc).__name__}: {exc}"), self._closed)
+        self.planner = Planner(
+            self.replan_now,
+            lambda exc: self._error("Unexpected error", f"{type(exc).__name__}: {exc}"),
+            self._closed,
+        )
         self.player = Player(self._tick, self._closed)
         self.request_replan()
 
@@ -63,14 +72,14 @@ class Session:
         gui = self.gui
         self.status = gui.add_markdown("Planning…")
         tabs = gui.add_tab_group()
-        self.trajectory = TrajectoryPanel(gui, self, tabs.add_tab("Trajectory",
-                                                                 viser.Icon.CHART_LINE))
+        self.trajectory = TrajectoryPanel(
+            gui, self, tabs.add_tab("Trajectory", viser.Icon.CHART_LINE)
+        )
         self.waypoints = WaypointsPanel(gui, self, tabs.add_tab("Waypoints", viser.Icon.MAP_PIN))
         self.arm_panel = ArmPanel(gui, self, tabs.add_tab("Arm", viser.Icon.ROBOT))
         self.plots = PlotsPanel(gui, self, tabs.add_tab("Plots", viser.Icon.CHART_DOTS))
         self.limits = LimitsPanel(gui, self, tabs.add_tab("Limits", viser.Icon.ALERT_TRIANGLE))
-        self.compare = ComparePanel(gui, self, tabs.add_tab("Compare",
-                                                            viser.Icon.LAYOUT_COLUMNS))
+        self.compare = ComparePanel(gui, self, tabs.add_tab("Compare", viser.Icon.LAYOUT_COLUMNS))
 
     # ------------------------------------------------------------------ quiet writes
 
@@ -274,8 +283,9 @@ class Session:
         self.scene.show_q(traj.q[i], marker=True)
         with self.target.atomic():
             fmt = "{:.1f}" if traj.space == "joint" else "{:.3f}"
-            values = ", ".join(f"{n} {fmt.format(v * s + 0.0)}"
-                               for n, v, s in zip(traj.axis_names, traj.pos[i], k))
+            values = ", ".join(
+                f"{n} {fmt.format(v * s + 0.0)}" for n, v, s in zip(traj.axis_names, traj.pos[i], k)
+            )
             values += f" {model.units(traj.space, 'pos', traj.arm)}"
             text = f"t = {traj.t[i]:.3f} s of {traj.duration:.3f} s: {values}"
             self.trajectory.readout.content = text
@@ -289,8 +299,7 @@ class Session:
             st = self.state
             if not st.playing or st.outcome is None:
                 return True
-            if not st.advance(dt, float(self.trajectory.speed.value),
-                              self.trajectory.loop.value):
+            if not st.advance(dt, float(self.trajectory.speed.value), self.trajectory.loop.value):
                 self.trajectory.playing(False)
             try:
                 self._show_time(st.play_t)
@@ -315,8 +324,9 @@ class Session:
         with self.lock:
             old = self.state.arm
             try:
-                self.scene.set_robot(arm, 2.0 * float(np.linalg.norm(
-                    fk(arm, model.start_pose(arm))[:3, 3])))
+                self.scene.set_robot(
+                    arm, 2.0 * float(np.linalg.norm(fk(arm, model.start_pose(arm))[:3, 3]))
+                )
             except WebvizError as exc:
                 self._error("Cannot draw the robot", str(exc))
                 self.scene.set_robot(old, self.state.size)
@@ -331,8 +341,9 @@ class Session:
                 self.arm_panel.set_joints(self.state.q)
                 self.arm_panel.ik.value = False
                 self.trajectory.set_arm(arm)
-                self.trajectory.set_limits(self.state.space, self.state.limits[self.state.space],
-                                           arm)
+                self.trajectory.set_limits(
+                    self.state.space, self.state.limits[self.state.space], arm
+                )
                 self.waypoints.set_height(float(np.mean([p[2] for p in self.state.waypoints])))
             self.scene.place_ik(np.eye(4), False)
             self._refresh_waypoints()
@@ -363,7 +374,8 @@ class Session:
             if moved < 0.9 * step:
                 self.arm_panel.pose.content += (
                     f"  \nJog stopped short ({1000 * moved:.1f} mm of {1000 * step:.0f}): a "
-                    "singularity or a joint limit.")
+                    "singularity or a joint limit."
+                )
 
     def use_tool_position(self) -> None:
         self.add_waypoint(fk(self.state.arm, self.state.q)[:3, 3])
@@ -385,8 +397,11 @@ class Session:
                 keep = panel.show_solutions(sols)
             if len(sols) == 0:
                 self.scene.ik_ball.color = BAD_RED
-                panel.ik_note.content = ("✗ **unreachable**: " + model.why_unreachable(arm, T)
-                                         + " The arm stays where it was.")
+                panel.ik_note.content = (
+                    "✗ **unreachable**: "
+                    + model.why_unreachable(arm, T)
+                    + " The arm stays where it was."
+                )
                 return
             self.scene.ik_ball.color = IK_BLUE
             if keep == "nearest":
@@ -399,5 +414,3 @@ class Session:
             self._show_q()
             with self.silently():
                 panel.set_joints(q)
-
-

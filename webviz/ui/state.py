@@ -88,8 +88,11 @@ class State:
 
     def flags(self) -> np.ndarray:
         """Per waypoint: reachable (see ``model.reachable``)."""
-        return model.reachable(self.arm, np.array(self.waypoints), self.q) if self.waypoints \
+        return (
+            model.reachable(self.arm, np.array(self.waypoints), self.q)
+            if self.waypoints
             else np.zeros(0, dtype=bool)
+        )
 
     def load(self, name: str, content: bytes) -> None:
         """Waypoints from an uploaded file (size-capped by ``parse_waypoints``): tool
@@ -98,8 +101,7 @@ class State:
         W, kind = parse_waypoints(content, name, self.arm)
         if kind == "joint":
             if W.shape[1] != self.arm.dof:
-                raise WebvizError(f"{name}: joints need {self.arm.dof} columns, got "
-                                  f"{W.shape[1]}")
+                raise WebvizError(f"{name}: joints need {self.arm.dof} columns, got {W.shape[1]}")
             W = fk(self.arm, W)[:, :3, 3]
         elif W.shape[1] != 3:
             raise WebvizError(f"{name}: points need 3 columns (x, y, z), got {W.shape[1]}")

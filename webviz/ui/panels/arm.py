@@ -35,10 +35,12 @@ class ArmPanel:
         self.gui, self.session = gui, session
         arm = session.state.arm
         with tab:
-            self.robot = gui.add_dropdown("Robot", robot_choices(arm),
-                                          initial_value=current_choice(arm),
-                                          hint="the installed robots (pip install "
-                                          "'.[robots]'); switching starts afresh")
+            self.robot = gui.add_dropdown(
+                "Robot",
+                robot_choices(arm),
+                initial_value=current_choice(arm),
+                hint="the installed robots (pip install '.[robots]'); switching starts afresh",
+            )
             self.about = gui.add_markdown("")
             self.folder = gui.add_folder("Joints")
             self.pose = gui.add_markdown("")
@@ -64,8 +66,7 @@ class ArmPanel:
         self.joints = []
         self.scales = model.joint_scales(arm)
         with self.folder:
-            for name, (lo, hi), k, kind in zip(arm.joint_names, arm.limits, self.scales,
-                                               arm.kinds):
+            for name, (lo, hi), k, kind in zip(arm.joint_names, arm.limits, self.scales, arm.kinds):
                 unit = "mm" if kind == "prismatic" else "deg"
                 if not np.isfinite(lo):  # a continuous joint: one turn either way
                     lo, hi = -2 * math.pi, 2 * math.pi
@@ -73,12 +74,15 @@ class ArmPanel:
                 s = self.gui.add_slider(f"{name} ({unit})", lo, hi, 0.1, min(max(0.0, lo), hi))
                 s.on_update(lambda _: self.session.quiet or self.session.on_joint_sliders())
                 self.joints.append(s)
-        kinds = ", ".join(f"{arm.kinds.count(k)} {k}" for k in ("revolute", "continuous",
-                                                                  "prismatic")
-                          if arm.kinds.count(k))
+        kinds = ", ".join(
+            f"{arm.kinds.count(k)} {k}"
+            for k in ("revolute", "continuous", "prismatic")
+            if arm.kinds.count(k)
+        )
         ik = "analytic and numerical IK" if arm.family is not None else "numerical IK"
-        self.about.content = (f"**{arm.name}**: {arm.dof} joints ({kinds}), tool "
-                              f"`{arm.tool_link}`; {ik}.")
+        self.about.content = (
+            f"**{arm.name}**: {arm.dof} joints ({kinds}), tool `{arm.tool_link}`; {ik}."
+        )
         self.numeric.visible = arm.family is not None
         self.branch.visible = arm.family is not None
 
@@ -95,8 +99,10 @@ class ArmPanel:
         text = f"Tool: ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m"
         if arm.family is not None:
             target = model.tool_target(T)
-            text += (f", pitch {math.degrees(float(target.pitch)):.1f} deg, roll "
-                     f"{math.degrees(float(target.roll)):.1f} deg")
+            text += (
+                f", pitch {math.degrees(float(target.pitch)):.1f} deg, roll "
+                f"{math.degrees(float(target.roll)):.1f} deg"
+            )
         else:
             z = T[:3, 2]
             text += f", tool z axis ({z[0]:.2f}, {z[1]:.2f}, {z[2]:.2f})"
@@ -104,8 +110,10 @@ class ArmPanel:
 
     def show_solutions(self, sols) -> str:
         """List the solutions in the dropdown; returns the choice kept."""
-        labels = ("nearest",) + tuple(f"{i + 1}: " + ", ".join(
-            f"{math.degrees(v):.0f}" for v in s) for i, s in enumerate(sols))
+        labels = ("nearest",) + tuple(
+            f"{i + 1}: " + ", ".join(f"{math.degrees(v):.0f}" for v in s)
+            for i, s in enumerate(sols)
+        )
         keep = self.branch.value if self.branch.value in labels else "nearest"
         self.branch.options = labels
         self.branch.value = keep

@@ -9,8 +9,10 @@ from .. import model
 class ComparePanel:
     def __init__(self, gui, session, tab):
         with tab:
-            gui.add_markdown("Compare methods on the current waypoints, space and limits; "
-                             "their tool paths are drawn in the scene.")
+            gui.add_markdown(
+                "Compare methods on the current waypoints, space and limits; "
+                "their tool paths are drawn in the scene."
+            )
             self.boxes = {}
             for m in METHODS:
                 box = gui.add_checkbox(f"compare {m}", False)

@@ -14,9 +14,12 @@ class PlotsPanel:
         with tab:
             for q in model.QUANTITIES:
                 self.plots[q] = gui.add_uplot(
-                    data=(np.zeros(2), np.zeros(2)), series=(uplot.Series(label="t"),
-                                                             uplot.Series(label="-")),
-                    title=model.TITLES[q], scales={"x": {"time": False}}, aspect=1.6)
+                    data=(np.zeros(2), np.zeros(2)),
+                    series=(uplot.Series(label="t"), uplot.Series(label="-")),
+                    title=model.TITLES[q],
+                    scales={"x": {"time": False}},
+                    aspect=1.6,
+                )
             self.readout = gui.add_markdown("")
 
     def show(self, outcome) -> None:
@@ -33,6 +36,7 @@ class PlotsPanel:
             if label.endswith("limit"):
                 out.append(uplot.Series(label=label, stroke="#999999", width=1, dash=(6, 4)))
             else:
-                out.append(uplot.Series(label=label, stroke=model.PALETTE[i % len(
-                    model.PALETTE)], width=2))
+                out.append(
+                    uplot.Series(label=label, stroke=model.PALETTE[i % len(model.PALETTE)], width=2)
+                )
         return tuple(out)

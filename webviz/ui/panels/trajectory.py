@@ -17,21 +17,26 @@ class TrajectoryPanel:
         lim = session.state.limits["joint"]
         arm = session.state.arm
         with tab:
-            self.method = gui.add_dropdown("Method", METHODS, initial_value="quintic",
-                                           hint="every method of webviz.METHODS")
-            self.space = gui.add_dropdown("Space", ("joint", "task"), initial_value="joint",
-                                          hint="interpolate joint values, or the tool")
+            self.method = gui.add_dropdown(
+                "Method", METHODS, initial_value="quintic", hint="every method of webviz.METHODS"
+            )
+            self.space = gui.add_dropdown(
+                "Space",
+                ("joint", "task"),
+                initial_value="joint",
+                hint="interpolate joint values, or the tool",
+            )
             self.via = gui.add_dropdown("At waypoints", ("stop", "pass"), initial_value="stop")
             self.fastest = gui.add_checkbox("As fast as limits allow", True)
-            self.duration = gui.add_number("Duration (s)", 2.0, min=0.01, max=600.0, step=0.01,
-                                           disabled=True)
+            self.duration = gui.add_number(
+                "Duration (s)", 2.0, min=0.01, max=600.0, step=0.01, disabled=True
+            )
             self.samples = gui.add_slider("Samples", 10, 5000, 10, 400)
             self.vel = gui.add_number("", 1.0, min=1e-6)
             self.acc = gui.add_number("", 1.0, min=1e-6)
             self.jerk = gui.add_number("", 1.0, min=1e-6)
             self.auto_pitch = gui.add_checkbox("Tool pitch: automatic", True)
-            self.pitch = gui.add_slider("Tool pitch (deg)", -180.0, 180.0, 1.0, 0.0,
-                                        disabled=True)
+            self.pitch = gui.add_slider("Tool pitch (deg)", -180.0, 180.0, 1.0, 0.0, disabled=True)
             self.via_note = gui.add_markdown("")
             with gui.add_folder("Playback"):
                 self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
@@ -42,8 +47,16 @@ class TrajectoryPanel:
             self.export = gui.add_button("Download CSV + JSON", icon=viser.Icon.DOWNLOAD)
         self.set_limits("joint", lim, arm)
         self.set_arm(arm)
-        for w in (self.method, self.via, self.samples, self.vel, self.acc, self.jerk,
-                  self.duration, self.pitch):
+        for w in (
+            self.method,
+            self.via,
+            self.samples,
+            self.vel,
+            self.acc,
+            self.jerk,
+            self.duration,
+            self.pitch,
+        ):
             w.on_update(lambda _: session.changed())
         self.space.on_update(lambda _: session.on_space())
         self.fastest.on_update(lambda _: self._toggle(self.duration, self.fastest))
@@ -70,8 +83,7 @@ class TrajectoryPanel:
 
     def limits(self, space: str) -> dict:
         k = model.display_scale(space)
-        return {"vel": self.vel.value / k, "acc": self.acc.value / k,
-                "jerk": self.jerk.value / k}
+        return {"vel": self.vel.value / k, "acc": self.acc.value / k, "jerk": self.jerk.value / k}
 
     def settings(self, arm) -> model.Settings:
         """The panel (display units) as SI settings."""
@@ -81,10 +93,17 @@ class TrajectoryPanel:
         if arm.family is not None and not self.auto_pitch.value:
             pitch = math.radians(self.pitch.value)
         return model.Settings(
-            method=self.method.value, space=space, via=self.via.value,
-            fastest=self.fastest.value, duration=float(self.duration.value),
-            samples=int(self.samples.value), vel=float(lim["vel"]), acc=float(lim["acc"]),
-            jerk=float(lim["jerk"]), pitch=pitch)
+            method=self.method.value,
+            space=space,
+            via=self.via.value,
+            fastest=self.fastest.value,
+            duration=float(self.duration.value),
+            samples=int(self.samples.value),
+            vel=float(lim["vel"]),
+            acc=float(lim["acc"]),
+            jerk=float(lim["jerk"]),
+            pitch=pitch,
+        )
 
     def show(self, outcome, settings, play_t: float) -> None:
         traj = outcome.traj
@@ -92,8 +111,9 @@ class TrajectoryPanel:
         if outcome.via != settings.via:
             note = f"{traj.method} offers only via = {outcome.via}"
         if settings.pitch is None and "pitch" in traj.options:
-            note += ("; " if note else "") + \
-                f"tool pitch {math.degrees(traj.options['pitch']):.0f} deg (automatic)"
+            note += (
+                "; " if note else ""
+            ) + f"tool pitch {math.degrees(traj.options['pitch']):.0f} deg (automatic)"
         self.via_note.content = note
         self.time.max = max(traj.duration, 1e-3)
         self.time.step = max(traj.duration / 1000.0, 1e-4)
