@@ -146,7 +146,8 @@ def _parser() -> argparse.ArgumentParser:
         "--only",
         action="append",
         metavar="SECTION",
-        help="run only this section (repeatable): kinematics, laws, methods, quality, oracles, app",
+        help="run only this section (repeatable): kinematics, laws, methods, quality, verdict, "
+        "robots, oracles, app",
     )
     bench.add_argument(
         "--svg", metavar="PATH", help="also write a chart of the methods and quality sections"
@@ -156,8 +157,8 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         metavar="NAME",
         dest="robots",
-        help="the robots section's robots (repeatable; default: every "
-        "installed one of ur5, panda, so100, and webviz's arm)",
+        help="the robots section's robots, by name or URDF path (repeatable; default: "
+        "webviz's arm and those of ur5, panda, so100 installed)",
     )
     sub.add_parser(
         "robots",
