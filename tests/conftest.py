@@ -34,3 +34,16 @@ def free_arm():
     limits = np.array([[-10.0, 10.0]] * 5)
     limits.setflags(write=False)
     return replace(arm, limits=limits)
+
+
+class Recorder:
+    """Stands in for a browser tab's notifications and downloads (app tests)."""
+
+    def __init__(self):
+        self.notes, self.files = [], {}
+
+    def notify(self, title, body):
+        self.notes.append((title, body))
+
+    def download(self, name, data):
+        self.files[name] = data

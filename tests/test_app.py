@@ -10,6 +10,8 @@ import webviz
 from webviz.files import csv_bytes
 from webviz.kinematics import fk, tool_pose
 
+from conftest import Recorder
+
 viser = pytest.importorskip("viser")
 from webviz.ui.session import Session  # noqa: E402
 
@@ -17,17 +19,6 @@ SEED = (
     "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],\n  [0.16, 0.05, 0.25],\n"
     "  [0.05, -0.25, 0.45],]"
 )
-
-
-class Recorder:
-    def __init__(self):
-        self.notes, self.files = [], {}
-
-    def notify(self, title, body):
-        self.notes.append((title, body))
-
-    def download(self, name, data):
-        self.files[name] = data
 
 
 @pytest.fixture(scope="module")

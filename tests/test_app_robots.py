@@ -10,21 +10,12 @@ import webviz
 from webviz import meshes
 from webviz.ui import model
 
+from conftest import Recorder
+
 viser = pytest.importorskip("viser")
 from webviz.ui.session import Session  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
-
-
-class Recorder:
-    def __init__(self):
-        self.notes, self.files = [], {}
-
-    def notify(self, title, body):
-        self.notes.append((title, body))
-
-    def download(self, name, data):
-        self.files[name] = data
 
 
 @pytest.fixture(scope="module")

@@ -160,6 +160,13 @@ def _parser() -> argparse.ArgumentParser:
         help="the robots section's robots, by name or URDF path (repeatable; default: "
         "webviz's arm and those of ur5, panda, so100 installed)",
     )
+    bench.add_argument(
+        "--urdf",
+        action="append",
+        metavar="PATH",
+        dest="robots",
+        help="a URDF for the robots section (repeatable, like --robot)",
+    )
     sub.add_parser(
         "robots",
         help="list the robots installed to load by name",

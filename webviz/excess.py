@@ -13,6 +13,17 @@ QUANTITIES = ("vel", "acc", "jerk")
 UNITS = {"joint": ("rad", "rad/s", "rad/s²", "rad/s³"), "task": ("m", "m/s", "m/s²", "m/s³")}
 
 
+def joint_peaks(results: dict) -> dict:
+    """quantity -> (estimate (dof,), time (dof,), upper bound (dof,)) of the joints' |rate|,
+    from a cover's results per quantity."""
+    out = {}
+    for q in QUANTITIES:
+        if q in results:
+            est, upper, when = results[q].peak()
+            out[q] = (est, when, upper)
+    return out
+
+
 def rate_checks(law, duration, limits, robot=None) -> list[tuple[int, np.ndarray]]:
     """(order, limit) pairs of the law's rates that need checking: the planned limits the law
     uses, unless it keeps them by construction (``respects_limits``, or any law timed with

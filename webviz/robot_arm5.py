@@ -42,6 +42,7 @@ from .errors import SingularityError, UnreachableError
 from .excess import (
     QUANTITIES,
     ground_violations,
+    joint_peaks,
     joint_rate_violations,
     path_impulses,
     range_violations,
@@ -364,12 +365,7 @@ class TaskJoints:
 
     def peaks(self) -> dict:
         """quantity -> (estimate (dof,), time (dof,), upper bound (dof,)) of |rate|."""
-        out = {}
-        for q in QUANTITIES:
-            if q in self.results:
-                est, upper, when = self.results[q].peak()
-                out[q] = (est, when, upper)
-        return out
+        return joint_peaks(self.results)
 
     def violations(self, k: float = 1.0) -> list[Violation]:
         """Every excess, for the path traversed k times slower (rates / k^nu, times * k)."""

@@ -31,6 +31,7 @@ from .errors import InvalidInputError, SingularityError, UnreachableError
 from .excess import (
     QUANTITIES,
     ground_violations,
+    joint_peaks,
     joint_rate_violations,
     path_impulses,
     range_violations,
@@ -309,18 +310,9 @@ class TaskJoints:
 
     extra = {}
 
-    @property
-    def ranged(self) -> bool:
-        return bool(self.results["position"].spans())
-
     def peaks(self) -> dict:
         """quantity -> (estimate (dof,), time (dof,), upper bound (dof,)) of |rate|."""
-        out = {}
-        for q in QUANTITIES:
-            if q in self.results:
-                est, upper, when = self.results[q].peak()
-                out[q] = (est, when, upper)
-        return out
+        return joint_peaks(self.results)
 
     def violations(self, k: float = 1.0) -> list[Violation]:
         """Every excess, for the path traversed k times slower (rates / k^nu, times * k)."""

@@ -8,8 +8,8 @@ import time
 import numpy as np
 
 from ..arm import load_arm
-from ..kinematics import fk, ik, ik_numeric
-from .timing import _stats, time_interleaved
+from ..kinematics import fk, ik
+from .timing import _stats, ik_stats, time_interleaved
 
 
 def bench_kinematics(quick: bool = False) -> dict:
@@ -27,18 +27,7 @@ def bench_kinematics(quick: bool = False) -> dict:
         rounds,
     )
 
-    solves = 200 if quick else 2000
-    targets = T[:solves]
-    seconds, converged, iterations = [], 0, []
-    for target in targets:
-        t0 = time.perf_counter()
-        result = ik_numeric(arm, target)
-        seconds.append(time.perf_counter() - t0)
-        converged += result.converged
-        iterations.append(result.iterations)
-    numeric = _stats(seconds)
-    numeric["solve_rate"] = converged / solves
-    numeric["median_iterations"] = float(np.median(iterations))
+    numeric = ik_stats(arm, T[: 200 if quick else 2000])
     return {"cases": {**batched, "ik_numeric, one reachable pose": numeric}}
 
 

@@ -4,12 +4,10 @@ and in task space, on one motion from the robot's ready pose."""
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from ..arm import load_arm
-from .timing import _stats, time_interleaved
+from .timing import ik_stats, time_interleaved
 
 DEFAULT_ROBOTS = (None, "ur5", "panda", "so100")
 
@@ -33,7 +31,7 @@ def _motion(arm) -> np.ndarray:
 def bench_robots(quick: bool = False, robots=None) -> dict:
     from .. import robots as installed
     from ..errors import WebvizError
-    from ..kinematics import fk, ik_numeric
+    from ..kinematics import fk
     from ..laws import LAWS, METHODS
     from ..planning import plan
 
@@ -56,17 +54,7 @@ def bench_robots(quick: bool = False, robots=None) -> dict:
                 5 if quick else 30,
             )
         )
-        poses = fk(arm, q[: 200 if quick else 2000])
-        seconds, converged, iterations = [], 0, []
-        for T in poses:
-            t0 = time.perf_counter()
-            r = ik_numeric(arm, T)
-            seconds.append(time.perf_counter() - t0)
-            converged += r.converged
-            iterations.append(r.iterations)
-        s = _stats(seconds)
-        s["solve_rate"] = converged / len(poses)
-        s["median_iterations"] = float(np.median(iterations))
+        s = ik_stats(arm, fk(arm, q[: 200 if quick else 2000]))
         cases[f"{label}: ik_numeric, one pose from fk ({arm.dof} DOF)"] = s
         W = _motion(arm)
         group = {}

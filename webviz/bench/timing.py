@@ -34,3 +34,21 @@ def time_interleaved(
             f()
             samples[name].append(time.perf_counter() - t0)
     return {name: _stats(s) for name, s in samples.items()}
+
+
+def ik_stats(arm, poses) -> dict:
+    """Timing of ``ik_numeric`` on each pose, one at a time, with its solve rate and median
+    iterations."""
+    from ..kinematics import ik_numeric
+
+    seconds, converged, iterations = [], 0, []
+    for T in poses:
+        t0 = time.perf_counter()
+        r = ik_numeric(arm, T)
+        seconds.append(time.perf_counter() - t0)
+        converged += r.converged
+        iterations.append(r.iterations)
+    out = _stats(seconds)
+    out["solve_rate"] = converged / len(poses)
+    out["median_iterations"] = float(np.median(iterations))
+    return out
