@@ -3,9 +3,8 @@ seed family's closed forms, ``webviz.robot_arm5``).
 
 - Joint waypoints from tool positions: numerical IK, each waypoint continuing from the one
   before (the first from ``q_start``, default the ready pose ``home(arm)``), the tool held
-  at ``q_start``'s orientation (for arms of fewer than 6
-  joints, the nearest orientation they can hold there; for redundant arms, the
-  configuration nearest the previous waypoint).
+  at ``q_start``'s orientation (for arms of fewer than 6 joints, the nearest orientation they
+  can hold there; for redundant arms, the configuration nearest the previous waypoint).
 - The ground along a joint-space motion: every link frame whose height can change
   (``webviz.chain.moving_frames``) stays at or above z = 0, certified by the verdict's cover
   on the frames' height jets.
@@ -73,11 +72,9 @@ def home(arm) -> np.ndarray:
     condition = s[:, -1] / np.maximum(s[:, 0], 1e-300)
     clear = frame_heights(arm, cand).min(axis=1) >= READY_CLEARANCE
     good = clear & (condition >= READY_CONDITION)
-    if good[0]:
-        return zero
-    pick = int(np.argmax(np.where(clear, condition, -1.0 + condition)))
-    out = cand[pick]
-    out.setflags(write=False)
+    pick = 0 if good[0] else int(np.argmax(np.where(clear, condition, -1.0 + condition)))
+    out = cand[pick].copy()
+    out.setflags(write=False)  # (cached: shared by every caller)
     return out
 
 
@@ -181,11 +178,6 @@ def _clear_of_ground(arm) -> bool:
         if anchor - (far[j] + travel[j] + float(np.linalg.norm(offset[:3, 3]))) < 0.0:
             return False
     return True
-
-
-def heights_at(arm, q: np.ndarray) -> tuple[list[str], np.ndarray]:
-    """(names, heights (..., F)) of the moving link frames."""
-    return [name for name, _, _ in moving_frames(arm)], frame_heights(arm, q)
 
 
 # ----------------------------------------------------------------------------- task space
@@ -308,7 +300,10 @@ class TaskJoints:
     robot: dict
     frames: list
 
-    extra = {}
+    @property
+    def extra(self) -> dict:
+        """What the plan's options record of the path (nothing more for any chain)."""
+        return {}
 
     def peaks(self) -> dict:
         """quantity -> (estimate (dof,), time (dof,), upper bound (dof,)) of |rate|."""
@@ -329,6 +324,9 @@ class TaskJoints:
         ts = t / k
         piece = np.clip(np.searchsorted(pp.x, ts, side="right") - 1, 0, len(pp.x) - 2)
         q, ok = self.follower.solve(ts, piece, self.hint(ts))
+        if not ok.all():  # the cover certified every instant: this would be a bug, loudly
+            i = int(np.argmin(ok))
+            raise SingularityError(f"the joints could not be solved at t = {t[i]:.6g} s")
         Q, _ = self.follower.jets(ts, piece, q, 3)
         d = jets.derivatives(Q)
         return d[0], d[1] / k, d[2] / k**2, d[3] / k**3
