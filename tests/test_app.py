@@ -63,6 +63,32 @@ def test_every_method_plans_from_the_dropdown(session):
     assert len({v.tobytes() for v in seen.values()}) > 4  # the plots changed with the method
 
 
+def test_each_methods_own_options_come_from_the_registry(session):
+    from webviz.laws import LAWS
+
+    t = session.trajectory
+    names = {o.name for law in LAWS.values() for o in law.options}
+    assert set(t.options) == names
+    for method, law in LAWS.items():
+        t.method.value = method
+        assert {n for n, w in t.options.items() if w.visible} == {o.name for o in law.options}
+    t.method.value = "optimal"
+    t.options["grid"].value = 300
+    t.options["knots"].value = "uniform"
+    settle(session)
+    o = session.state.outcome
+    assert o.traj.method == "optimal" and o.traj.options["grid"] == 300
+    assert o.traj.options["knots"] == "uniform"
+    t.options["grid"].value = 5  # below the law's minimum: refused, the last plan stays
+    settle(session)
+    assert session.state.outcome is o and "grid = 5 must be >= 10" in session.rec.notes[-1][1]
+    t.method.value = "quintic"  # an option of another law does not reach this one
+    settle(session)
+    assert session.state.outcome.traj.method == "quintic" and "grid" not in (
+        session.state.outcome.traj.options
+    )
+
+
 def test_task_space_relabels_limits_and_keeps_each_spaces_values(session):
     session.trajectory.vel.value = 90.0  # deg/s in joint space
     session.trajectory.space.value = "task"

@@ -21,37 +21,12 @@ from webviz.laws import LAWS, LawInput
 from webviz.limits import Limits
 
 SOAK = int(os.environ.get("WEBVIZ_SOAK", "1"))
-CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "scurve", "spline")
+# every law with a closed form (a law with a ``grid`` option is numerical: see test_optimal.py
+# and test_contract.py); its contract (continuity, rest, uses) comes from the registry
+CLASSIC = tuple(m for m, law in LAWS.items() if law.option("grid") is None)
 CASES_PER_GROUP = int(os.environ.get("WEBVIZ_CASES", "4800"))  # x 7 x 3 = 100,800
 DENSE_CASES = 200  # per group, output grid of 200 samples (a dense grid of 2000)
-
-CONTINUITY = {
-    "linear": 0,
-    "cubic": 1,
-    "quintic": 2,
-    "septic": 3,
-    "trapezoid": 1,
-    "scurve": 2,
-    "spline": 2,
-}
-REST_ORDERS = {
-    "linear": 0,
-    "cubic": 1,
-    "quintic": 2,
-    "septic": 3,
-    "trapezoid": 1,
-    "scurve": 2,
-    "spline": 1,
-}
-LIMITED = {
-    "linear": (1,),
-    "trapezoid": (1, 2),
-    "scurve": (1, 2, 3),
-    "cubic": (1, 2, 3),
-    "quintic": (1, 2, 3),
-    "septic": (1, 2, 3),
-    "spline": (1, 2, 3),
-}
+ORDER = {"vel": 1, "acc": 2, "jerk": 3}
 
 
 def random_case(rng, method, D):
@@ -73,12 +48,13 @@ def random_case(rng, method, D):
     )
     resolved = limits.resolve(D, {})
     via = law.vias[int(rng.integers(len(law.vias)))]
-    options = {}
-    if method == "spline":
-        options = {
-            "bc": "clamped" if rng.random() < 0.7 else "natural",
-            "knots": "chord" if rng.random() < 0.7 else "uniform",
-        }
+    options = {  # a word option: its default 70 % of the time, else another of its choices
+        o.name: o.default
+        if rng.random() < 0.7
+        else str(rng.choice([c for c in o.choices if c != o.default]))
+        for o in law.options
+        if o.choices
+    }
     duration = None
     if rng.random() < 0.35:
         fastest, _, _ = law.build(LawInput(W, None, resolved, via, {}, options))
@@ -114,7 +90,7 @@ def check_case(method, spec, samples, seed, full=True):
     assert np.abs(at_way[0] - W).max() <= 1e-9 * max(1.0, size), where
     # boundary derivatives: rest at the ends (natural spline: zero acceleration instead)
     natural = spec.options.get("bc") == "natural"
-    for nu in range(1, REST_ORDERS[method] + 1):
+    for nu in range(1, law.rest + 1):
         if not natural:
             assert np.abs(at_way[nu][[0, -1]]).max() <= 1e-9 * bounds[nu], (where, nu)
         if spec.via == "stop" and K > 2 and method != "linear":
@@ -122,7 +98,7 @@ def check_case(method, spec, samples, seed, full=True):
     if natural:
         assert np.abs(at_way[2][[0, -1]]).max() <= 1e-9 * bounds[2], where
     # continuity class at every breakpoint
-    for nu in range(CONTINUITY[method] + 1):
+    for nu in range(law.continuity + 1):
         assert gaps[nu].max(initial=0.0) <= 1e-9 * bounds[nu], (where, nu)
     # a law that says it moves every axis monotonically between waypoints does
     if spec.via in law.monotone:
@@ -132,7 +108,7 @@ def check_case(method, spec, samples, seed, full=True):
         assert ((values[0] >= lo) & (values[0] <= hi)).all(), where
     # the limits hold at every point of the dense grid
     if spec.duration is None or law.respects_limits:
-        for nu in LIMITED[method]:
+        for nu in (ORDER[q] for q in law.uses):
             ratio = np.abs(values[nu]) / spec.limits[nu]
             assert ratio.max() <= 1 + 1e-9, (where, nu, ratio.max())
     if not full:
@@ -155,7 +131,7 @@ def check_case(method, spec, samples, seed, full=True):
     back = pr.evaluate(T - dense)
     off = np.min(np.abs(dense[:, None] - pp.x[None, :]), axis=1) > 1e-9 * T
     for nu in range(4):
-        sel = slice(None) if nu <= CONTINUITY[method] else off  # one-sided at a jump
+        sel = slice(None) if nu <= law.continuity else off  # one-sided at a jump
         diff = np.abs(back[nu][sel] * (-1) ** nu - values[nu][sel])
         assert diff.max(initial=0.0) <= 1e-7 * bounds[nu], (where, nu)
 

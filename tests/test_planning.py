@@ -9,20 +9,20 @@ import yaml
 
 import webviz
 from webviz.kinematics import fk
+from webviz.laws import LAWS
 
 DATA = Path(__file__).parent / "data"
 SEED = Path(__file__).resolve().parents[1] / "static" / "seed_waypoints.yml"  # as it was
-CLASSIC = ("linear", "cubic", "quintic", "septic", "trapezoid", "spline")
-ALL = CLASSIC + ("scurve", "optimal")
+METHODS = webviz.METHODS
 QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])  # the seed's joint-space benchmark
 QB = np.radians([-78.69, -24.54, 22.83, -10.93, 0.34])
 
 
 def test_methods_and_unknown_names():
-    assert set(CLASSIC) <= set(webviz.METHODS)
+    assert METHODS == tuple(LAWS) and METHODS[:3] == ("linear", "cubic", "quintic")
     with pytest.raises(
         webviz.InvalidInputError,
-        match="unknown method 'quintc'; choose one of: linear, cubic, quintic",
+        match="unknown method 'quintc'; choose one of: " + ", ".join(METHODS) + "$",
     ):
         webviz.plan("quintc", [QA, QB])
 
@@ -67,20 +67,20 @@ def test_trapezoid_golden_durations(D, v, a, expected):
     assert m.peak["acc"][2] == pytest.approx(a, rel=1e-12)
 
 
-@pytest.mark.parametrize("method", CLASSIC)
+@pytest.mark.parametrize("method", METHODS)
 def test_as_fast_as_the_limits_allow(method):
     """duration=None: within every limit the law honours, and one of them is reached."""
     lim = webviz.Limits(vel=(2.0, 3.0, 1.0, 2.5, 4.0), acc=5.0, jerk=40.0)
     W = [QA, QB, 0.5 * (QA + QB) + 0.3]
     traj = webviz.plan(method, W, limits=lim)
     m = webviz.metrics(traj)
-    orders = {"linear": ["vel"], "trapezoid": ["vel", "acc"]}.get(method, ["vel", "acc", "jerk"])
+    orders = LAWS[method].uses
     usage = max(m.percent[q].max() for q in orders)
     assert usage == pytest.approx(100.0, rel=1e-9)
     assert all(v.impulsive or v.quantity not in orders for v in m.violations)
 
 
-@pytest.mark.parametrize("method", CLASSIC)
+@pytest.mark.parametrize("method", METHODS)
 def test_a_given_duration_is_honoured_exactly(method):
     traj = webviz.plan(
         method, [QA, QB, QA + 0.1], duration=2.345, samples=77, on_violation="report"
@@ -132,7 +132,7 @@ def test_boundary_velocities_can_be_given():
         webviz.plan("cubic", [QA, QB], a0=1.0)
 
 
-@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("method", METHODS)
 def test_task_space_joints_follow_the_tool_exactly(method):
     W = [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]
     traj = webviz.plan(method, W, space="task", samples=2001)
@@ -149,12 +149,13 @@ def test_task_space_joints_follow_the_tool_exactly(method):
     # away from the law's breakpoints, where a derivative may jump
     smooth = np.min(np.abs(traj.t[1:-1, None] - traj.law.x[None]), axis=1) > 2 * dt
     tol = dt**2 * np.abs(traj.q_jerk).max() / 3 + 1e-9  # central difference: dt^2 / 6 * jerk
-    if method == "optimal":  # a breakpoint every few samples; the acceleration jumps at each
+    law = LAWS[method]
+    if law.option("grid") is not None:  # a breakpoint every few samples; a jump at each
         smooth[:] = True
         tol = dt * np.abs(traj.q_acc).max()
     assert np.abs(mid - traj.q_vel[1:-1])[smooth].max() < tol
     acc = (traj.q_vel[2:] - traj.q_vel[:-2]) / (2 * dt)
-    if method not in ("linear", "optimal"):
+    if law.continuity >= 1 and law.option("grid") is None:
         assert np.abs(acc - traj.q_acc[1:-1])[smooth].max() < 1e-3 * np.abs(traj.q_acc).max()
 
 
@@ -202,7 +203,7 @@ NASTY = yaml.safe_load((DATA / "nasty_cases.yaml").read_text())
 
 
 @pytest.mark.parametrize("case", NASTY, ids=[c["name"] for c in NASTY])
-@pytest.mark.parametrize("method", ALL)
+@pytest.mark.parametrize("method", METHODS)
 def test_nasty_cases(case, method):
     kwargs = dict(space=case["space"], samples=400)
     error = case.get("error_for", {}).get(method, case.get("error"))

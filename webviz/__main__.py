@@ -168,6 +168,13 @@ def _parser() -> argparse.ArgumentParser:
         help="a URDF for the robots section (repeatable, like --robot)",
     )
     sub.add_parser(
+        "methods",
+        help="list the trajectory methods and what each promises",
+        description="Each method's contract, from the registry: waypoint modes (the first "
+        "is the default), continuity, derivatives at rest at the ends, the limits it never "
+        "exceeds, boundary values and options it takes.",
+    )
+    sub.add_parser(
         "robots",
         help="list the robots installed to load by name",
         description="The robots --robot NAME and webviz.load_arm(NAME) can load "
@@ -323,6 +330,37 @@ def _bench(args) -> int:
     return 0
 
 
+def _methods_table() -> int:
+    from .laws import LAWS
+
+    for law in LAWS.values():
+        c = law.contract()
+        kept = (
+            "never exceeds " + ", ".join(c["guarantees"])
+            if c["guarantees"]
+            else "the limits time its fastest run; a given duration may exceed them"
+        )
+        rest = ", ".join(c["at_rest"]) or "none"
+        parts = [
+            f"via {'/'.join(c['vias'])}",
+            c["continuity"],
+            f"at rest: {rest}",
+            kept,
+        ]
+        if law.boundary:
+            parts.append("boundary: " + ", ".join(law.boundary))
+        if law.options:
+            parts.append(
+                "options: "
+                + ", ".join(
+                    f"{o.name}={o.default}" + (f" ({'|'.join(o.choices)})" if o.choices else "")
+                    for o in law.options
+                )
+            )
+        print(f"{law.name:10s} {law.summary}\n{'':10s} " + "; ".join(parts))
+    return 0
+
+
 def _robots() -> int:
     from . import robots
 
@@ -349,6 +387,8 @@ def main(argv: list[str] | None = None) -> int:
             return _check(args)
         if args.command == "robots":
             return _robots()
+        if args.command == "methods":
+            return _methods_table()
         arm = _arm(args)  # a bad robot is one line, before any server starts
         from .ui.app import serve
 

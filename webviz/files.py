@@ -92,6 +92,7 @@ def sidecar(traj: Trajectory) -> dict:
     out = {
         "webviz": __version__,
         "method": traj.method,
+        **({"law": law.contract()} if law is not None else {}),  # what the method promises
         "space": traj.space,
         "via": traj.via,
         "duration": traj.duration,

@@ -29,7 +29,7 @@ def _bench_app(quick: bool) -> dict:
         from ..ui.session import Session
     except ImportError:
         return {"cases": {}, "notes": ["viser is not installed: no app benchmark"]}
-    from ..laws import METHODS
+    from ..laws import LAWS, METHODS
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     notes = []
@@ -53,7 +53,7 @@ def _bench_app(quick: bool) -> dict:
         for method in METHODS:
             with session.silently():
                 session.trajectory.method.value = method
-                session.trajectory.via.value = "pass" if method in ("spline", "optimal") else "stop"
+                session.trajectory.via.value = LAWS[method].vias[0]
             cases.update(
                 time_interleaved(
                     {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},

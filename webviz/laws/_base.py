@@ -52,19 +52,67 @@ class Option:
 
 @dataclass(frozen=True)
 class Law:
+    """A trajectory law and its whole contract, read by ``plan()``, the CLI, the sidecar, the
+    app, the bench and the tests (nothing else lists the laws or their options).
+
+    ``vias``: the waypoint modes offered, the first the default ("stop": at rest at every
+    waypoint; "pass": through them without stopping). ``boundary``: the boundary derivatives a
+    caller may set. ``continuity``: the highest derivative that is continuous everywhere (0:
+    position only, 2: acceleration continuous and jerk finite). ``rest``: at either end, unless
+    a boundary value is given, derivatives 1..rest are zero (and at every waypoint with
+    ``via="stop"``). ``respects_limits``: never
+    exceeds the limits it ``uses``, whatever the duration (else they only time it). ``options``:
+    its own options, validated by ``Option.validate``; no other option is accepted.
+    """
+
     name: str
     build: Callable[[LawInput], Built]
-    vias: tuple[str, ...]  # waypoint modes offered; the first is the default
-    boundary: tuple[str, ...]  # boundary derivatives a caller may set (subset of BOUNDARY_KEYS)
-    respects_limits: bool  # True: never exceeds the limits it uses, whatever the duration
+    vias: tuple[str, ...]
+    boundary: tuple[str, ...]  # subset of BOUNDARY_KEYS
+    respects_limits: bool
     summary: str
+    continuity: int
+    rest: int
     options: tuple[Option, ...] = ()
     uses: tuple[str, ...] = ("vel", "acc", "jerk")  # the planned limits that shape the law
     monotone: tuple[str, ...] = ()  # vias with every axis monotone between waypoints (at rest
     # ends, no boundary derivatives given): then each axis stays between its waypoints' values
 
+    def __post_init__(self):
+        assert self.vias and set(self.vias) <= {"stop", "pass"}, self.vias
+        assert set(self.boundary) <= set(BOUNDARY_KEYS), self.boundary
+        assert set(self.uses) <= {"vel", "acc", "jerk"} and set(self.monotone) <= set(self.vias)
+
     def option(self, name: str) -> Option | None:
         return next((o for o in self.options if o.name == name), None)
+
+    @property
+    def guarantees(self) -> tuple[str, ...]:
+        """The planned limits it never exceeds (the others, if any, are not its concern)."""
+        return self.uses if self.respects_limits else ()
+
+    @property
+    def passes(self) -> bool:
+        """Whether it can pass through waypoints without stopping."""
+        return "pass" in self.vias
+
+    def contract(self) -> dict:
+        """The contract as plain data (the sidecar, ``python -m webviz methods``)."""
+        return {
+            "summary": self.summary,
+            "vias": list(self.vias),
+            "boundary": list(self.boundary),
+            "continuity": f"C{self.continuity}",
+            "at_rest": ["vel", "acc", "jerk"][: self.rest],
+            "uses": list(self.uses),
+            "guarantees": list(self.guarantees),
+            "options": {
+                o.name: {"default": o.default, "help": o.help}
+                | ({"choices": list(o.choices)} if o.choices else {})
+                | ({"minimum": o.minimum, "maximum": o.maximum} if not o.choices else {})
+                for o in self.options
+            },
+        }
 
 
 def split_duration(total: float, weights: np.ndarray) -> np.ndarray:

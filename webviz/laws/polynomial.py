@@ -147,7 +147,7 @@ def _build(n: int, spec: LawInput) -> Built:
 
 
 def _law(name: str, n: int, summary: str) -> Law:
-    m = (n - 1) // 2
+    m = (n - 1) // 2  # derivatives 1..m are matched at every waypoint: C^m
     boundary = tuple(f"{k}{e}" for k in ("v", "a", "j")[:m] for e in "01")
     return Law(
         name=name,
@@ -156,6 +156,8 @@ def _law(name: str, n: int, summary: str) -> Law:
         boundary=boundary,
         respects_limits=False,
         summary=summary,
+        continuity=m,
+        rest=m,
         monotone=("stop",),
     )
 

@@ -182,6 +182,8 @@ LAW = Law(
     vias=("stop",),
     boundary=(),
     respects_limits=True,
+    continuity=2,
+    rest=2,
     summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised",
     monotone=("stop",),
 )

@@ -77,6 +77,8 @@ LAW = Law(
     vias=("pass",),
     boundary=("v0", "v1"),
     respects_limits=False,
+    continuity=2,
+    rest=1,  # clamped: at rest; bc="natural": zero acceleration instead
     summary="C2 cubic spline through all waypoints",
     options=(BC, KNOTS),
 )

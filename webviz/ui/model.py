@@ -113,6 +113,7 @@ class Settings:
     acc: float = JOINT_DEFAULTS["acc"]
     jerk: float = JOINT_DEFAULTS["jerk"]
     pitch: float | None = None  # rad; None: chosen (the seed family's arms only)
+    options: tuple = ()  # (name, value) of law options; each law takes those it declares
 
 
 @dataclass(frozen=True, eq=False)
@@ -221,8 +222,9 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
         q_start=q_start,
         pitch=settings.pitch if arm.family is not None else None,
         limits=limits_for(arm, settings),
-        on_violation="report",
-    )  # the lab shows what overshoots; it does not hide it
+        on_violation="report",  # the lab shows what overshoots; it does not hide it
+        **{k: v for k, v in settings.options if law.option(k) is not None},
+    )
     ground = [v for v in traj.verdict.violations if v.quantity == "ground"]
     if ground:  # not a limit to compare against: the arm would hit the floor
         more = f" (and {len(ground) - 1} more)" if len(ground) > 1 else ""

@@ -116,6 +116,8 @@ class Session:
 
     def _error(self, title: str, body: str) -> None:
         self.errors.append(f"{title}: {body}")
+        if self._closed.is_set():  # the tab is gone: nobody to tell
+            return
         try:
             self.notify(title, body)
         except Exception:  # a tab that just closed cannot be told

@@ -7,7 +7,7 @@ import math
 
 import viser
 
-from ...laws import METHODS
+from ...laws import LAWS, METHODS
 from .. import model
 
 
@@ -38,6 +38,7 @@ class TrajectoryPanel:
             self.auto_pitch = gui.add_checkbox("Tool pitch: automatic", True)
             self.pitch = gui.add_slider("Tool pitch (deg)", -180.0, 180.0, 1.0, 0.0, disabled=True)
             self.via_note = gui.add_markdown("")
+            self.options = self._option_widgets(gui)
             with gui.add_folder("Playback"):
                 self.play = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY)
                 self.time = gui.add_slider("Time (s)", 0.0, 1.0, 0.001, 0.0)
@@ -47,6 +48,7 @@ class TrajectoryPanel:
             self.export = gui.add_button("Download CSV + JSON", icon=viser.Icon.DOWNLOAD)
         self.set_limits("joint", lim, arm)
         self.set_arm(arm)
+        self._show_options()
         for w in (
             self.method,
             self.via,
@@ -56,14 +58,41 @@ class TrajectoryPanel:
             self.jerk,
             self.duration,
             self.pitch,
+            *self.options.values(),
         ):
             w.on_update(lambda _: session.changed())
+        self.method.on_update(lambda _: self._show_options())
         self.space.on_update(lambda _: session.on_space())
         self.fastest.on_update(lambda _: self._toggle(self.duration, self.fastest))
         self.auto_pitch.on_update(lambda _: self._toggle(self.pitch, self.auto_pitch))
         self.play.on_click(lambda _: session.toggle_play())
         self.time.on_update(lambda _: session.quiet or session.seek(self.time.value))
         self.export.on_click(lambda _: session.export())
+
+    @staticmethod
+    def _option_widgets(gui) -> dict:
+        """One widget per option of any law (the registry's), shown for the laws that take it."""
+        out = {}
+        for law in LAWS.values():
+            for o in law.options:
+                if o.name in out:
+                    continue
+                owners = ", ".join(m for m, other in LAWS.items() if other.option(o.name))
+                hint = f"{o.help} ({owners})"
+                if o.choices:
+                    out[o.name] = gui.add_dropdown(
+                        o.name, o.choices, initial_value=o.default, hint=hint
+                    )
+                else:
+                    out[o.name] = gui.add_number(
+                        o.name, o.default, min=o.minimum, max=o.maximum, step=1, hint=hint
+                    )
+        return out
+
+    def _show_options(self) -> None:
+        law = LAWS[self.method.value]
+        for name, w in self.options.items():
+            w.visible = law.option(name) is not None
 
     def _toggle(self, widget, auto) -> None:
         widget.disabled = auto.value
@@ -103,6 +132,7 @@ class TrajectoryPanel:
             acc=float(lim["acc"]),
             jerk=float(lim["jerk"]),
             pitch=pitch,
+            options=tuple((name, w.value) for name, w in self.options.items()),
         )
 
     def show(self, outcome, settings, play_t: float) -> None:
