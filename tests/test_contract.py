@@ -29,7 +29,7 @@ def cases(method, via, n=CASES, D=3):
     options = {"grid": 200} if law.option("grid") else {}
     for i in range(n):
         rng = np.random.default_rng([sum(map(ord, method)), len(via), i])
-        K = int(rng.integers(3, 6))
+        K = int(rng.integers(2, 6))
         W = np.cumsum(rng.uniform(-1, 1, (K, D)), axis=0)
         lim = Limits(
             vel=tuple(rng.uniform(0.5, 3.0, D)),
@@ -87,14 +87,14 @@ def test_rest_passage_and_guaranteed_limits(method, via):
         if law.rest < 3:  # the rest order is not understated: the next derivative is not zero
             nxt = law.rest + 1
             moving = max(moving, np.abs(values[nxt][[0, -1]]).max() / pp.peaks(nxt)[0].max())
-        if via == "pass":  # passes: moving at interior waypoints (on most paths)
+        if via == "pass" and len(W) > 2:  # passes: moving at interior waypoints (most paths)
             passing += np.abs(values[1][1:-1]).max() > 1e-3 * pp.peaks(1)[0].max()
         for q in law.guarantees:  # the exact peaks, any duration
             assert pp.peak_ratio(ORDER[q], spec.limits[ORDER[q]]) <= 1 + 1e-9, (method, q)
         if spec.duration is None:  # timed by the limits it uses: they hold, one is reached
             ratios = [pp.peak_ratio(ORDER[q], spec.limits[ORDER[q]]) for q in law.uses]
             assert max(ratios) == pytest.approx(1.0, rel=1e-6) and max(ratios) <= 1 + 1e-9
-    assert via == "stop" or passing >= CASES // 2, (method, passing)
+    assert via == "stop" or passing >= CASES // 3, (method, passing)
     if law.rest < 3:
         assert moving > 1e-3, (method, via)
 

@@ -21,9 +21,10 @@ from webviz.laws import LAWS, LawInput
 from webviz.limits import Limits
 
 SOAK = int(os.environ.get("WEBVIZ_SOAK", "1"))
-# every law with a closed form (a law with a ``grid`` option is numerical: see test_optimal.py
-# and test_contract.py); its contract (continuity, rest, uses) comes from the registry
-CLASSIC = tuple(m for m, law in LAWS.items() if law.option("grid") is None)
+# every law in the vias it builds in closed form (the numerical ones: test_optimal.py,
+# test_optimal_jerk.py, test_scurve.py and test_contract.py); its contract (continuity, rest,
+# uses, closed_form) comes from the registry
+CLASSIC = tuple(m for m, law in LAWS.items() if law.closed_form)
 CASES_PER_GROUP = int(os.environ.get("WEBVIZ_CASES", "4800"))  # x 7 x 3 = 100,800
 DENSE_CASES = 200  # per group, output grid of 200 samples (a dense grid of 2000)
 ORDER = {"vel": 1, "acc": 2, "jerk": 3}
@@ -47,7 +48,7 @@ def random_case(rng, method, D):
         jerk=tuple(rng.uniform(5.0, 500.0, D)),
     )
     resolved = limits.resolve(D, {})
-    via = law.vias[int(rng.integers(len(law.vias)))]
+    via = law.closed_form[int(rng.integers(len(law.closed_form)))]
     options = {  # a word option: its default 70 % of the time, else another of its choices
         o.name: o.default
         if rng.random() < 0.7

@@ -130,7 +130,7 @@ def test_scurve_is_never_faster_than_trapezoid_with_the_same_vel_acc():
         assert s.duration >= tr.duration * (1 - 1e-12)
 
 
-def test_plan_api_cli_and_stop_only():
+def test_plan_api_in_task_space():
     traj = webviz.plan(
         "scurve",
         [[0.15, 0.15, 0.35], [0.05, -0.25, 0.4]],
@@ -141,8 +141,128 @@ def test_plan_api_cli_and_stop_only():
     m = webviz.metrics(traj)
     assert not m.violations and m.continuity >= 2
     assert math.isclose(max(m.percent["jerk"]), 100.0, rel_tol=1e-9)
-    with pytest.raises(webviz.InvalidInputError, match="not offered by scurve"):
-        webviz.plan("scurve", [[0.0] * 5, [0.1] * 5, [0.2] * 5], via="pass")
+
+
+def ruckig_states(p0, v0, a0, p1, v1, a1, v, a, j):
+    dofs = len(p0)
+    otg, inp = ruckig.Ruckig(dofs), ruckig.InputParameter(dofs)
+    inp.current_position, inp.current_velocity = list(p0), list(v0)
+    inp.current_acceleration = list(a0)
+    inp.target_position, inp.target_velocity = list(p1), list(v1)
+    inp.target_acceleration = list(a1)
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = list(v), list(a), list(j)
+    traj = ruckig.Trajectory(dofs)
+    try:
+        result = otg.calculate(inp, traj)
+    except RuntimeError:
+        return None
+    return traj.duration if result in (ruckig.Result.Working, ruckig.Result.Finished) else None
+
+
+def random_states(rng, D):
+    """A start state (a fifth of them outside the limits: braked first) and a target state
+    the limits allow arriving in."""
+    v, a, j = rng.uniform(0.5, 5, D), rng.uniform(1, 20, D), rng.uniform(10, 300, D)
+    p0, p1 = rng.uniform(-2, 2, D), rng.uniform(-2, 2, D)
+    out = rng.random() < 0.2
+    v0 = rng.uniform(-1.3, 1.3, D) * v if out else rng.uniform(-1, 1, D) * v
+    a0 = rng.uniform(-1, 1, D) * a * (1.3 if out else 1.0)
+    a1 = rng.uniform(-1, 1, D) * np.minimum(a, np.sqrt(2 * v * j))  # a1^2 / (2 j) <= v
+    shift = a1 * np.abs(a1) / (2 * j)  # arriving at v1 with a1: the velocity was v1 - shift
+    v1 = rng.uniform(np.maximum(-v, shift - v), np.minimum(v, shift + v))
+    if rng.random() < 0.2:
+        v1, a1 = np.zeros(D), np.zeros(D)  # to rest
+    return p0, v0, a0, p1, v1, a1, v, a, j
+
+
+def test_from_any_state_to_any_state_the_duration_equals_ruckigs():
+    """2,400 seeded problems, 1-6 axes: the synchronised minimum time from any start state
+    (including ones that must brake first) to any target state, equal to ruckig's; the ends
+    are exactly the given states."""
+    rng = np.random.default_rng(20261213)
+    worst, compared = 0.0, 0
+    for case in range(2400):
+        D = 1 + case % 6
+        p0, v0, a0, p1, v1, a1, v, a, j = random_states(rng, D)
+        theirs = ruckig_states(p0, v0, a0, p1, v1, a1, v, a, j)
+        lim = Limits(tuple(v), tuple(a), tuple(j)).resolve(D, {})
+        spec = LawInput(
+            np.stack([p0, p1]), None, lim, "stop", {"v0": v0, "a0": a0, "v1": v1, "a1": a1}
+        )
+        pp, times, _ = LAWS["scurve"].build(spec)
+        P, V, A, _ = pp.evaluate(np.array([0.0, pp.duration]))
+        scale = 1 + np.abs(np.stack([p0, p1])).max()
+        assert np.abs(P - [p0, p1]).max() <= 1e-9 * scale, case
+        assert np.abs(V - [v0, v1]).max() <= 1e-9 * (1 + v.max()), case
+        assert np.abs(A - [a0, a1]).max() <= 1e-9 * (1 + a.max()), case
+        if theirs is None:
+            continue
+        compared += 1
+        worst = max(worst, abs(pp.duration - theirs) / theirs)
+    assert compared >= 2300 and worst <= 1e-6, (compared, worst)
+
+
+def pass_case(rng, D=5):
+    K = int(rng.integers(3, 7))
+    W = np.cumsum(rng.uniform(-1, 1, (K, D)), axis=0)
+    lim = webviz.Limits(
+        vel=tuple(rng.uniform(0.5, 5, D)),
+        acc=tuple(rng.uniform(1, 20, D)),
+        jerk=tuple(rng.uniform(10, 300, D)),
+    )
+    return W, lim
+
+
+def test_through_waypoints_without_stopping_within_limits_and_never_slower():
+    """The pass rule's promises: every waypoint exactly, within every limit, at rest at both
+    ends, never slower than stopping, nor than optimal_jerk (whose waypoint states it starts
+    from), and a clear margin over stopping on typical paths."""
+    rng = np.random.default_rng(5)
+    gains = []
+    for _ in range(40):
+        W, limits = pass_case(rng)
+        lim = limits.resolve(5, {})
+        stop, _, _ = LAWS["scurve"].build(LawInput(W, None, lim, "stop"))
+        pp, times, info = LAWS["scurve"].build(LawInput(W, None, lim, "pass"))
+        along, _, _ = LAWS["optimal_jerk"].build(LawInput(W, None, lim, "pass"))
+        assert pp.duration <= stop.duration * (1 + 1e-12)
+        assert pp.duration <= along.duration * (1 + 1e-12)
+        gains.append(1 - pp.duration / stop.duration)
+        assert np.abs(pp(times) - W).max() <= 1e-9 * np.abs(W).max()  # every waypoint, exactly
+        for nu in (1, 2, 3):
+            assert pp.peak_ratio(nu, lim[nu]) <= 1 + 1e-9
+        assert np.abs(pp(times[[0, -1]], 1)).max() <= 1e-9  # at rest at the ends
+        assert np.abs(pp(times[[0, -1]], 2)).max() <= 1e-9
+        if info["pass_scale"] > 0:  # moving through interior waypoints
+            assert np.abs(pp(times[1:-1], 1)).max() > 0
+    assert np.median(gains) > 0.1, np.median(gains)  # a clear margin on typical paths
+
+
+def test_a_given_duration_with_and_without_boundary_states():
+    W = np.array([[0.0, 0.0], [1.0, 0.4], [0.3, 1.2]])
+    lim = Limits(2.0, 5.0, 50.0).resolve(2, {})
+    fast, _, _ = LAWS["scurve"].build(LawInput(W, None, lim, "pass"))
+    pp, times, _ = LAWS["scurve"].build(LawInput(W, 2 * fast.duration, lim, "pass"))
+    assert pp.duration == 2 * fast.duration and np.abs(pp(times) - W).max() < 1e-12
+    given = {"v0": np.array([0.5, -0.3]), "a1": np.array([1.0, 0.0])}
+    for via in ("stop", "pass"):
+        fast, _, _ = LAWS["scurve"].build(LawInput(W, None, lim, via, given))
+        pp, times, _ = LAWS["scurve"].build(LawInput(W, fast.duration * 1.7, lim, via, given))
+        assert pp.duration == fast.duration * 1.7
+        assert np.abs(pp(times) - W).max() < 1e-9
+        assert np.allclose(pp(0.0, 1), given["v0"]) and np.allclose(pp(pp.duration, 2), [1, 0])
+        for nu in (1, 2, 3):
+            assert pp.peak_ratio(nu, lim[nu]) <= 1 + 1e-9
+        with pytest.raises(webviz.InfeasibleError, match="too short for scurve"):
+            LAWS["scurve"].build(LawInput(W, fast.duration * 0.99, lim, via, given))
+
+
+def test_an_end_state_the_limits_forbid_is_named():
+    W = [[0.0] * 5, [1.0] * 5]
+    with pytest.raises(webviz.InvalidInputError, match=r"v1\[2\] = 9 must be within"):
+        webviz.plan("scurve", W, v1=[0, 0, 9, 0, 0])
+    with pytest.raises(webviz.InvalidInputError, match=r"a1\[0\] = 9 cannot be reached"):
+        webviz.plan("scurve", W, v1=[-6, 0, 0, 0, 0], a1=[9, 0, 0, 0, 0])
 
 
 def test_missing_jerk_limit_uses_the_documented_default():

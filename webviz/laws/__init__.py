@@ -9,7 +9,7 @@ whether it keeps to the limits by construction). ``plan()`` validates input once
 from __future__ import annotations
 
 from ..errors import InvalidInputError
-from . import linear, optimal, polynomial, scurve, spline, trapezoid
+from . import linear, optimal, optimal_jerk, polynomial, scurve, spline, trapezoid
 from ._base import Law, LawInput
 
 LAWS: dict[str, Law] = {
@@ -23,6 +23,7 @@ LAWS: dict[str, Law] = {
         scurve.LAW,
         spline.LAW,
         optimal.LAW,
+        optimal_jerk.LAW,
     )
 }
 

@@ -63,6 +63,8 @@ class Law:
     ``via="stop"``). ``respects_limits``: never
     exceeds the limits it ``uses``, whatever the duration (else they only time it). ``options``:
     its own options, validated by ``Option.validate``; no other option is accepted.
+    ``closed_form``: the vias in which the law is built in closed form (no grid, no search):
+    exact to rounding, and the reversed waypoints give the same motion backwards.
     """
 
     name: str
@@ -75,6 +77,7 @@ class Law:
     rest: int
     options: tuple[Option, ...] = ()
     uses: tuple[str, ...] = ("vel", "acc", "jerk")  # the planned limits that shape the law
+    closed_form: tuple[str, ...] = ()
     monotone: tuple[str, ...] = ()  # vias with every axis monotone between waypoints (at rest
     # ends, no boundary derivatives given): then each axis stays between its waypoints' values
 
@@ -82,6 +85,7 @@ class Law:
         assert self.vias and set(self.vias) <= {"stop", "pass"}, self.vias
         assert set(self.boundary) <= set(BOUNDARY_KEYS), self.boundary
         assert set(self.uses) <= {"vel", "acc", "jerk"} and set(self.monotone) <= set(self.vias)
+        assert set(self.closed_form) <= set(self.vias)
 
     def option(self, name: str) -> Option | None:
         return next((o for o in self.options if o.name == name), None)
@@ -106,6 +110,7 @@ class Law:
             "at_rest": ["vel", "acc", "jerk"][: self.rest],
             "uses": list(self.uses),
             "guarantees": list(self.guarantees),
+            "closed_form": list(self.closed_form),
             "options": {
                 o.name: {"default": o.default, "help": o.help}
                 | ({"choices": list(o.choices)} if o.choices else {})

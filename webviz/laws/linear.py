@@ -37,6 +37,7 @@ LAW = Law(
     respects_limits=False,
     continuity=0,
     rest=0,
+    closed_form=("pass",),
     summary="constant velocity per segment; impulsive acceleration",
     uses=("vel",),
     monotone=("pass",),

@@ -158,6 +158,7 @@ def _law(name: str, n: int, summary: str) -> Law:
         summary=summary,
         continuity=m,
         rest=m,
+        closed_form=("stop", "pass"),
         monotone=("stop",),
     )
 

@@ -16,9 +16,27 @@ Automatic Machines and Robots*, 2008, sec. 3.4):
 Synchronisation: a segment takes its slowest axis's minimum time (or its share of a given
 duration); every other axis keeps its a and j and lowers its peak velocity until it takes
 exactly that time (T(vp) = Ta(vp) + d / vp decreases in vp, so the solution is unique). No
-axis exceeds its vel, acc or jerk limit. The motion stops at every waypoint (``via="stop"``;
-for pass-through motion under limits use ``optimal``). The minimum duration matches ruckig's
-(the free, waypoint-less version) to 1e-6 relative; tests/test_scurve.py checks thousands.
+axis exceeds its vel, acc or jerk limit. The minimum duration matches ruckig's (the free,
+waypoint-less version) to 1e-6 relative; tests/test_scurve.py checks thousands.
+
+From any state (``v0``, ``a0``, ``v1``, ``a1`` given) and through waypoints (``via="pass"``),
+a segment runs between two states (p, v, a) with ``states.py``: per axis the jerk-limited
+minimum time from any start state (braked first if it is outside the limits) to any target
+state the limits allow arriving in, with the durations no profile can take (blocked
+intervals), and the synchronised duration: the smallest every axis can take (ruckig's
+Synchronization::Time; equal to ruckig's to 1e-6 relative on thousands of random problems).
+Interior waypoints are at rest (``via="stop"``) or passed (``via="pass"``) with the states
+(velocity v_k, acceleration a_k) of ``optimal_jerk``'s motion along the spline through the
+waypoints, scaled by s (s v_k, s^2 a_k: that motion slowed by 1/s, so the states stay ones a
+jerk-limited motion within the limits passes through), s the best of 1, 0.7 and 0 (at rest).
+Each segment is then the synchronised minimum-time motion between its two states, not bound
+to the spline: with s = 1 every segment is at least as fast as ``optimal_jerk``'s between the
+same states (that motion is one of the candidates), and s = 0 is stopping, so ``pass`` is
+never slower than either. Each waypoint is reached by every axis at the same time. Where the
+spline has a cusp (it turns back), the waypoints are passed at rest. A given duration slows
+the fastest motion uniformly (every limit still holds); with boundary states, whose speeds
+must not be scaled, it is split over the segments in proportion to their minimum times, a
+segment whose share its axes cannot take moved to the nearest duration they can.
 """
 
 from __future__ import annotations
@@ -27,8 +45,10 @@ import math
 
 import numpy as np
 
+from ..errors import InfeasibleError, InvalidInputError
 from ..ppoly import PiecewisePoly
-from ._base import Built, Law, LawInput, breakpoints, limited_durations
+from . import states
+from ._base import Built, Law, LawInput, breakpoints, limited_durations, split_duration
 
 
 def _accel_time(vp: float, a: float, j: float) -> tuple[float, float]:
@@ -109,6 +129,13 @@ def _phases(d: float, vp: float, T: float, a: float, j: float, sign: float):
 
 
 def build(spec: LawInput) -> Built:
+    if spec.via == "stop" and not spec.boundary:
+        return _rest_to_rest(spec)
+    return _through_states(spec)
+
+
+def _rest_to_rest(spec: LawInput) -> Built:
+    """At rest at every waypoint: closed forms per axis (above), exact and fast."""
     q = spec.waypoints
     v, a, j = (x.tolist() for x in (spec.limits.vel, spec.limits.acc, spec.limits.jerk))
     dq = (q[1:] - q[:-1]).tolist()
@@ -176,14 +203,203 @@ def _axis_coefficients(phases, q, x):
     return np.array(out)
 
 
+# ----------------------------------------------------------------------------- any states
+
+
+def _check_target(name: str, v1, a1, lim) -> None:
+    """The end state must be one the limits allow arriving in (a start state may be outside:
+    it is braked first)."""
+    for i in range(len(v1)):
+        vm, am, jm = lim.vel[i], lim.acc[i], lim.jerk[i]
+        if abs(v1[i]) > vm:
+            raise InvalidInputError(f"v{name}[{i}] = {v1[i]:g} must be within +-vmax = {vm:g}")
+        if abs(a1[i]) > am:
+            raise InvalidInputError(f"a{name}[{i}] = {a1[i]:g} must be within +-amax = {am:g}")
+        before = v1[i] - a1[i] * abs(a1[i]) / (2 * jm)
+        if abs(before) > vm:
+            raise InvalidInputError(
+                f"a{name}[{i}] = {a1[i]:g} cannot be reached at v{name}[{i}] = {v1[i]:g}: the "
+                f"velocity before it, v - a|a|/(2 jmax) = {before:g}, is beyond +-vmax = {vm:g}"
+            )
+
+
+class _Segment:
+    """One segment between two states, every axis's step 1 (minimum time, blocked times)."""
+
+    def __init__(self, q0, v0, a0, q1, v1, a1, lim):
+        self.args = [
+            (q0[i], v0[i], a0[i], q1[i], v1[i], a1[i], lim.vel[i], lim.acc[i], lim.jerk[i])
+            for i in range(len(q0))
+        ]
+        self.axes = [states.min_time_1dof(*x) for x in self.args]
+        self.fastest, _ = states.sync_duration(self.axes)
+
+    def blocked(self, T: float) -> bool:
+        return T < self.fastest or any(r.is_blocked(T) for r in self.axes)
+
+    def feasible(self, T: float, down: bool = False) -> float:
+        """The duration nearest T, at or above it (or at or below it: ``down``, never below
+        the fastest), that every axis can take."""
+        ends = {c for r in self.axes for iv in r.blocked for c in iv}
+        if down:
+            for c in sorted({T, *(c for c in ends if c < T)}, reverse=True):
+                if c >= self.fastest and not self.blocked(c):
+                    return c
+            return self.fastest
+        for c in sorted({T, self.fastest, *(c for c in ends if c > T)}):
+            if c >= T and not self.blocked(c):
+                return c
+        return max(T, self.fastest)  # past every blocked interval
+
+    def profiles(self, T: float):
+        return [
+            states.profile_for_duration(*x, T, step1=r) if r.duration != T else r.profile
+            for x, r in zip(self.args, self.axes)
+        ]
+
+
+def _segments(q, V, A, lim) -> list[_Segment]:
+    return [
+        _Segment(q[k], V[k], A[k], q[k + 1], V[k + 1], A[k + 1], lim) for k in range(len(q) - 1)
+    ]
+
+
+def _fit(total: float, segs: list[_Segment]) -> np.ndarray:
+    """Segment durations summing to ``total``: in proportion to the fastest ones; a segment
+    whose share its axes cannot take (a blocked interval) is moved to the nearest duration
+    below it (then, if that fails, above it) and the others share the rest; InfeasibleError if
+    neither works."""
+    mins = np.array([s.fastest for s in segs])
+    for down in (True, False):
+        T, fixed = np.maximum(split_duration(total, mins), mins), np.zeros(len(segs), bool)
+        for _ in range(len(segs) + 1):
+            moved = False
+            for k, s in enumerate(segs):
+                if not fixed[k] and s.blocked(T[k]):
+                    T[k], fixed[k], moved = s.feasible(T[k], down), True, True
+            free = ~fixed
+            rest = total - T[fixed].sum()
+            if not free.any() or rest < mins[free].sum() * (1 - 1e-12):
+                break
+            T[free] = np.maximum(split_duration(rest, mins[free]), mins[free])
+            if not moved:
+                break
+        T[-1] = total - T[:-1].sum()
+        if T[-1] > 0 and not any(s.blocked(Tk) for s, Tk in zip(segs, T)):
+            return T
+    raise InfeasibleError(
+        f"duration = {total:g} s cannot be met by scurve: its boundary states rule out the "
+        f"segment durations that would sum to it"
+    )
+
+
+def _assemble(segs: list[_Segment], T: np.ndarray, total: float | None):
+    """Every segment's synchronised profiles, of durations T, as one law."""
+    times = breakpoints(T, total)
+    xs, cs = [], []
+    for k, (s, Tk) in enumerate(zip(segs, T.tolist())):
+        piece = states.piecewise_poly(s.profiles(Tk), Tk)
+        x = times[k] + piece.x
+        x[-1] = times[k + 1]
+        xs.append(x if k == 0 else x[1:])
+        cs.append(piece.c)
+    return PiecewisePoly(np.concatenate(xs), np.concatenate(cs)), times
+
+
+def _through_states(spec: LawInput) -> Built:
+    q, lim, D = spec.waypoints, spec.limits, spec.waypoints.shape[1]
+    K = len(q)
+    zero = np.zeros(D)
+    get = spec.boundary.get
+    v0, a0, v1, a1 = (np.asarray(get(k, zero), float) for k in ("v0", "a0", "v1", "a1"))
+    _check_target("1", v1, a1, lim)
+    V, A = np.zeros((K, D)), np.zeros((K, D))
+    V[0], A[0], V[-1], A[-1] = v0, a0, v1, a1
+    candidates = [(_segments(q, V, A, lim), 0.0)]  # at rest at every interior waypoint
+    if spec.via == "pass" and K > 2:
+        candidates = _pass(q, V, A, lim, candidates[0][0])
+    errors = []
+    for segs, scale in candidates:  # the fastest first; the next if it cannot be had
+        try:
+            pp, times = _timed(segs, spec)
+        except InfeasibleError as exc:
+            errors.append(exc)
+            continue
+        return pp, times, {"pass_scale": scale}
+    raise errors[0]  # the fastest candidate's reason
+
+
+def _timed(segs: list[_Segment], spec: LawInput):
+    T = np.array([s.fastest for s in segs])
+    if spec.duration is None:
+        return _assemble(segs, T, None)
+    if spec.duration < T.sum() * (1 - 1e-12):
+        raise InfeasibleError(
+            f"duration = {spec.duration:g} s is too short for scurve within the limits: "
+            f"the minimum is {T.sum():.6g} s"
+        )
+    if not spec.boundary:  # the fastest motion, slowed uniformly: every limit still holds
+        pp, times = _assemble(segs, T, None)
+        k = spec.duration / pp.duration
+        pp = pp.scaled(k)
+        pp.x[-1] = spec.duration
+        times = times * k
+        times[-1] = spec.duration
+        return pp, times
+    return _assemble(segs, _fit(spec.duration, segs), spec.duration)
+
+
+PASS_TRIES = (1.0, 0.7)  # the scales of the path motion's waypoint states tried
+
+
+def _path_states(q, lim):
+    """The waypoint states (velocity, acceleration) of ``optimal_jerk``: the jerk-limited
+    time-optimal motion along the spline through the waypoints (None where it cannot be had:
+    the path has a cusp). They are states a jerk-limited motion within the limits passes
+    through, so every scale s <= 1 of them (velocity s v, acceleration s^2 a: the same motion
+    slowed by 1/s) is one too."""
+    from .optimal_jerk import build as path_motion  # (it builds on this module's closed forms)
+
+    try:
+        pp, times, _ = path_motion(LawInput(q, None, lim, "pass"))
+    except (InvalidInputError, InfeasibleError):  # a cusp: the path turns back
+        return None
+    V, A = pp(times, 1), pp(times, 2)
+    return np.clip(V, -lim.vel, lim.vel), np.clip(A, -lim.acc, lim.acc)
+
+
+def _pass(q, V, A, lim, rest):
+    """The pass rule's candidates, fastest first, (segments, s): interior waypoint states
+    s (v_k, s a_k) from ``optimal_jerk``'s motion (``_path_states``) for s in PASS_TRIES, and
+    ``rest`` (s = 0, at rest). Each segment is the synchronised minimum-time motion between its
+    two states: with s = 1 each is at least as fast as that motion's between the same states
+    (it is one of the motions between them), and s = 0 is stopping: never slower than either.
+    """
+    out = [(sum(s.fastest for s in rest), 0, rest, 0.0)]
+    path = _path_states(q, lim)
+    if path is not None:
+        Vp, Ap = path
+        for i, scale in enumerate(PASS_TRIES, start=1):
+            W, B = V.copy(), A.copy()
+            W[1:-1], B[1:-1] = scale * Vp[1:-1], scale**2 * Ap[1:-1]
+            try:
+                trial = _segments(q, W, B, lim)
+            except (InvalidInputError, InfeasibleError):  # a state rounding put out of reach
+                continue
+            out.append((sum(s.fastest for s in trial), i, trial, scale))
+    out.sort(key=lambda c: (c[0], c[1]))
+    return [(segs, scale) for _, _, segs, scale in out]
+
+
 LAW = Law(
     name="scurve",
     build=build,
-    vias=("stop",),
-    boundary=(),
+    vias=("stop", "pass"),
+    boundary=("v0", "v1", "a0", "a1"),
     respects_limits=True,
     continuity=2,
     rest=2,
-    summary="jerk-limited S-curve (7 phases), time-optimal, axes synchronised",
+    closed_form=("stop",),  # through waypoints: the pass rule searches
+    summary="jerk-limited S-curve, time-optimal between states, axes synchronised",
     monotone=("stop",),
 )

@@ -79,6 +79,7 @@ LAW = Law(
     respects_limits=False,
     continuity=2,
     rest=1,  # clamped: at rest; bc="natural": zero acceleration instead
+    closed_form=("pass",),
     summary="C2 cubic spline through all waypoints",
     options=(BC, KNOTS),
 )

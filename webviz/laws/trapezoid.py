@@ -77,6 +77,7 @@ LAW = Law(
     respects_limits=True,
     continuity=1,
     rest=1,
+    closed_form=("stop",),
     summary="trapezoidal velocity (LSPB), axes synchronised, within vel/acc limits",
     uses=("vel", "acc"),
     monotone=("stop",),
