@@ -12,10 +12,13 @@ SEED = ROOT / "static" / "seed_waypoints.yml"  # the seed project's file, as it 
 GOOD = "points: [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]\n"
 
 
-def webviz(*args, cwd):
+def webviz_run(*args, cwd):
     return subprocess.run(
         [sys.executable, "-m", "webviz", *args], capture_output=True, text=True, cwd=cwd
     )
+
+
+webviz = webviz_run
 
 
 def test_plan_writes_csv_and_sidecar_and_prints_one_line(tmp_path):
@@ -61,6 +64,29 @@ def test_limits_and_duration_flags(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "duration 5 s" in out.stdout
+
+
+def test_boundary_flags_reach_the_law_and_the_sidecar_reproduces_them(tmp_path):
+    import json
+
+    from webviz import plan
+
+    (tmp_path / "w.yml").write_text("joints: [[0, 0, 0, 0, 0], [0.5, 0.2, 0.3, 0.1, 0]]\n")
+    out = webviz_run(
+        "plan", "--method", "scurve", "--waypoints", "w.yml", "--v0", "0.2", "--a1",
+        "0,0,-1,0,0", "--samples", "20", "--out", "s.csv", cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    meta = json.loads((tmp_path / "s.json").read_text())
+    assert meta["plan_arguments"]["v0"] == [0.2] * 5
+    assert meta["plan_arguments"]["a1"] == [0, 0, -1, 0, 0]
+    traj = plan(**meta["plan_arguments"])
+    assert np.allclose(traj.vel[0], 0.2) and np.allclose(traj.acc[-1], [0, 0, -1, 0, 0])
+    out = webviz_run(
+        "plan", "--method", "trapezoid", "--waypoints", "w.yml", "--v0", "0.2", "--out",
+        "t.csv", cwd=tmp_path,
+    )  # fmt: skip
+    assert out.returncode == 2 and "v0 is not a boundary condition of trapezoid" in out.stderr
 
 
 BAD = [

@@ -65,6 +65,7 @@ def _parser() -> argparse.ArgumentParser:
         "--via", choices=("stop", "pass"), help="at interior waypoints (default: the method's own)"
     )
     _law_options(p)
+    _boundary_flags(p)
     p.add_argument(
         "--pitch",
         type=float,
@@ -146,8 +147,8 @@ def _parser() -> argparse.ArgumentParser:
         "--only",
         action="append",
         metavar="SECTION",
-        help="run only this section (repeatable): kinematics, laws, methods, quality, verdict, "
-        "robots, oracles, app",
+        help="run only this section (repeatable): kinematics, laws, methods, quality, jerk, "
+        "verdict, robots, oracles, app",
     )
     bench.add_argument(
         "--svg", metavar="PATH", help="also write a chart of the methods and quality sections"
@@ -249,6 +250,24 @@ def _law_options(p) -> None:
             p.add_argument(f"--{name}", type=int, metavar="N", help=what)
 
 
+def _boundary_flags(p) -> None:
+    """One flag per boundary value any law takes (the registry's), e.g. --v0 for scurve."""
+    from .laws import LAWS
+    from .laws._base import BOUNDARY_KEYS
+
+    what = {"v": "velocity", "a": "acceleration", "j": "jerk"}
+    for key in BOUNDARY_KEYS:
+        owners = [m for m, law in LAWS.items() if key in law.boundary]
+        if owners:
+            end = "start" if key[1] == "0" else "end"
+            p.add_argument(
+                f"--{key}",
+                type=_floats,
+                metavar="X",
+                help=f"{what[key[0]]} at the {end}, one or per axis ({', '.join(owners)})",
+            )
+
+
 def _floats(text: str):
     try:
         values = [float(v) for v in text.split(",")]
@@ -257,6 +276,9 @@ def _floats(text: str):
             f"{text!r} is not a number or a comma-separated list of numbers"
         ) from None
     return values[0] if len(values) == 1 else tuple(values)
+
+
+_BOUNDARY = ("v0", "v1", "a0", "a1", "j0", "j1")
 
 
 def _plan(args) -> int:
@@ -289,6 +311,7 @@ def _plan(args) -> int:
         q_start=args.q_start,
         on_violation="report" if args.allow_violations else "raise",
         **options,
+        **{k: getattr(args, k) for k in _BOUNDARY if getattr(args, k, None) is not None},
     )
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)

@@ -68,7 +68,7 @@ def sidecar(traj: Trajectory) -> dict:
 
     options = {k: v for k, v in traj.options.items() if v is not None and k != "duration"}
     law = LAWS.get(traj.method)
-    own = [o.name for o in law.options] if law is not None else []
+    own = [o.name for o in law.options] + list(law.boundary) if law is not None else []
     verdict = traj.verdict
     robot = (
         {}

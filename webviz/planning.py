@@ -375,7 +375,12 @@ def plan(
         q_vel=frozen(qd),
         q_acc=frozen(qdd),
         q_jerk=frozen(qddd),
-        options={**law_options, **extra, "duration": duration},
+        options={
+            **law_options,
+            **{k: v.tolist() for k, v in boundary.items()},
+            **extra,
+            "duration": duration,
+        },
         law=pp,
         arm=arm,
         verdict=verdict,
