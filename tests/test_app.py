@@ -87,6 +87,14 @@ def test_each_methods_own_options_come_from_the_registry(session):
     assert session.state.outcome.traj.method == "quintic" and "grid" not in (
         session.state.outcome.traj.options
     )
+    # each method keeps its own value of a shared option name, in its own range
+    t.method.value = "optimal_jerk"
+    settle(session)
+    assert t.options["grid"].value == LAWS["optimal_jerk"].option("grid").default
+    assert t.options["grid"].max == LAWS["optimal_jerk"].option("grid").maximum
+    assert session.state.outcome.traj.options["grid"] == t.options["grid"].value
+    t.method.value = "optimal"
+    assert t.options["grid"].value == 5 and t.options["grid"].max == 100_000
 
 
 def test_task_space_relabels_limits_and_keeps_each_spaces_values(session):

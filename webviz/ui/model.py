@@ -371,7 +371,12 @@ def compare(
             rows.append(
                 CompareRow(
                     method,
-                    compute(arm, waypoints, replace(settings, method=method), q_start=q_start),
+                    compute(  # another method: its own options at their defaults
+                        arm,
+                        waypoints,
+                        replace(settings, method=method, options=()),
+                        q_start=q_start,
+                    ),
                 )
             )
         except WebvizError as exc:

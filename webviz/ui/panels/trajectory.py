@@ -46,11 +46,13 @@ class TrajectoryPanel:
                 self.loop = gui.add_checkbox("Loop", True)
                 self.readout = gui.add_markdown("")
             self.export = gui.add_button("Download CSV + JSON", icon=viser.Icon.DOWNLOAD)
+        self._shown = self.method.value  # the method whose option values the widgets hold
+        self._values = {}  # (method, option) -> the value last used with that method
         self.set_limits("joint", lim, arm)
         self.set_arm(arm)
         self._show_options()
+        self.method.on_update(lambda _: (self._show_options(), session.changed()))
         for w in (
-            self.method,
             self.via,
             self.samples,
             self.vel,
@@ -61,7 +63,6 @@ class TrajectoryPanel:
             *self.options.values(),
         ):
             w.on_update(lambda _: session.changed())
-        self.method.on_update(lambda _: self._show_options())
         self.space.on_update(lambda _: session.on_space())
         self.fastest.on_update(lambda _: self._toggle(self.duration, self.fastest))
         self.auto_pitch.on_update(lambda _: self._toggle(self.pitch, self.auto_pitch))
@@ -90,9 +91,22 @@ class TrajectoryPanel:
         return out
 
     def _show_options(self) -> None:
-        law = LAWS[self.method.value]
+        """The widgets of the method's own options, each at the value last used with this
+        method (else its default) and within its range; the others hidden."""
         for name, w in self.options.items():
-            w.visible = law.option(name) is not None
+            if LAWS[self._shown].option(name) is not None:
+                self._values[(self._shown, name)] = w.value
+        self._shown = method = self.method.value
+        law = LAWS[method]
+        with self.session.silently():
+            for name, w in self.options.items():
+                o = law.option(name)
+                w.visible = o is not None
+                if o is None:
+                    continue
+                if not o.choices:
+                    w.min, w.max = o.minimum, o.maximum
+                w.value = self._values.get((method, name), o.default)
 
     def _toggle(self, widget, auto) -> None:
         widget.disabled = auto.value
