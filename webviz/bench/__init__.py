@@ -15,6 +15,7 @@ import numpy as np
 
 from .app import bench_app
 from .core import (
+    bench_jerk,
     bench_kinematics,
     bench_laws,
     bench_methods,
@@ -32,6 +33,7 @@ SECTIONS = {
     "laws": bench_laws,
     "methods": bench_methods,
     "quality": bench_quality,
+    "jerk": bench_jerk,
     "verdict": bench_verdict,
     "robots": bench_robots,
     "oracles": bench_oracles,
@@ -90,10 +92,10 @@ def chart_svg(result: dict) -> str:
     task motion under the same limits."""
     cases = result["sections"]["methods"]["cases"]
     rows = result["sections"]["quality"]["quality"]
-    methods = list(dict.fromkeys(r["method"] for r in rows))
+    labels = {r["label"]: r["method"] for r in rows}
     width, bar, gap, left = 760, 14, 14, 92
     top = 40
-    height = top + len(methods) * (2 * bar + gap) + 40
+    height = top + len(labels) * (2 * bar + gap) + 40
 
     def find(method, space):
         for k, s in cases.items():
@@ -102,8 +104,8 @@ def chart_svg(result: dict) -> str:
                 return s["median"] * 1e3
         return float("nan")
 
-    times = {(m, sp): find(m, sp) for m in methods for sp in ("joint", "task")}
-    durations = {r["method"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
+    times = {(m, sp): find(m, sp) for m in set(labels.values()) for sp in ("joint", "task")}
+    durations = {r["label"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
     tmax = max(v for v in times.values() if v == v)
     dmax = max(durations.values())
     half = (width - left - 40) / 2
@@ -115,9 +117,9 @@ def chart_svg(result: dict) -> str:
         f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion (s)</text>',
     ]
     colors = {"joint": "#3182bd", "task": "#e6550d"}
-    for i, m in enumerate(methods):
+    for i, (label, m) in enumerate(labels.items()):
         y = top + i * (2 * bar + gap)
-        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{m}</text>')
+        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{label}</text>')
         for j, sp in enumerate(("joint", "task")):
             v = times[(m, sp)]
             w = 0 if v != v else (half - 40) * v / tmax
@@ -126,7 +128,7 @@ def chart_svg(result: dict) -> str:
                 f'fill="{colors[sp]}"/>'
             )
             out.append(f'<text x="{left + w + 4:.1f}" y="{y + j * bar + bar - 4}">{v:.2f}</text>')
-        d = durations.get(m, 0.0)
+        d = durations.get(label, 0.0)
         w = (half - 40) * d / dmax
         x0 = left + half + 30
         out.append(
@@ -183,10 +185,17 @@ def format_table(result: dict) -> str:
             for r in data["quality"]:
                 imp = ("  impulsive " + "/".join(r["impulsive"])) if r["impulsive"] else ""
                 lines.append(
-                    f"    {r['motion']:<18} {r['method']:<9} {r['duration']:7.3f} s  "
+                    f"    {r['motion']:<18} {r['label']:<14} {r['duration']:7.3f} s  "
                     f"{r['vel_pct']:5.0f}/{r['acc_pct']:4.0f}/{r['jerk_pct']:5.0f} %  "
                     f"ISJ {r['isj']:9.3g}  LDLJ {r['ldlj']:7.2f}  SPARC {r['sparc']:6.3f}  "
                     f"{r['max_deviation_mm']:5.1f} mm{imp}"
+                )
+        if "jerk" in data:
+            lines.append("  ratios over seeded random paths: p10, median, p90 (min - max), n")
+            for name, r in data["jerk"].items():
+                lines.append(
+                    f"    {name:<40} {r['p10']:.4f}  {r['median']:.4f}  {r['p90']:.4f}  "
+                    f"({r['min']:.4f} - {r['max']:.4f}), n={r['n']}"
                 )
         if "verdict" in data:
             lines.append(

@@ -3,6 +3,7 @@ methods, quality, the verdict's cost, the oracles (ruckig, toppra). Seed-arm mot
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -338,35 +339,109 @@ def bench_quality(quick: bool = False) -> dict:
     rows = []
     for label, (W, space) in sets.items():
         for method in METHODS:
-            t0 = time.perf_counter()
-            traj = plan(
-                method,
-                W,
-                space=space,
-                samples=1000,
-                via=LAWS[method].vias[-1],
-                on_violation="report",
-            )
-            seconds = time.perf_counter() - t0
-            m, q = metrics(traj), quality(traj)
-            rows.append(
-                {
-                    "motion": label,
-                    "method": method,
-                    "duration": traj.duration,
-                    "vel_pct": float(m.percent["vel"].max()),
-                    "acc_pct": float(m.percent["acc"].max()),
-                    "jerk_pct": float(m.percent["jerk"].max()),
-                    "impulsive": [q for q in ("vel", "acc", "jerk") if m.impulsive[q].any()],
-                    "continuity": m.continuity,
-                    "isj": q.isj,
-                    "ldlj": q.ldlj,
-                    "sparc": q.sparc,
-                    "max_deviation_mm": 1e3 * q.max_deviation,
-                    "plan_ms": 1e3 * seconds,
-                }
-            )
+            for via in LAWS[method].vias[::-1]:  # pass first: the law's way through waypoints
+                t0 = time.perf_counter()
+                traj = plan(method, W, space=space, samples=1000, via=via, on_violation="report")
+                seconds = time.perf_counter() - t0
+                m, q = metrics(traj), quality(traj)
+                rows.append(
+                    {
+                        "motion": label,
+                        "method": method,
+                        "via": via,
+                        "label": method if len(LAWS[method].vias) == 1 else f"{method} {via}",
+                        "duration": traj.duration,
+                        "vel_pct": float(m.percent["vel"].max()),
+                        "acc_pct": float(m.percent["acc"].max()),
+                        "jerk_pct": float(m.percent["jerk"].max()),
+                        "impulsive": [q for q in ("vel", "acc", "jerk") if m.impulsive[q].any()],
+                        "continuity": m.continuity,
+                        "isj": q.isj,
+                        "ldlj": q.ldlj,
+                        "sparc": q.sparc,
+                        "max_deviation_mm": 1e3 * q.max_deviation,
+                        "plan_ms": 1e3 * seconds,
+                    }
+                )
     return {"cases": {}, "quality": rows}
+
+
+# ----------------------------------------------------------------------------- jerk limits
+
+
+def jerk_paths(count: int, seed: int = 2611):
+    """Seeded random paths: 4-6 waypoints of 5 joints, per-joint limits (rad/s, /s^2, /s^3)."""
+    from ..limits import Limits
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        K = int(rng.integers(4, 7))
+        W = rng.uniform(-1.5, 1.5, (K, 5))
+        lim = Limits(
+            tuple(rng.uniform(0.3, 4, 5)),
+            tuple(rng.uniform(0.5, 20, 5)),
+            tuple(10 ** rng.uniform(0.5, 2.5, 5)),
+        )
+        out.append((W, lim.resolve(5, {})))
+    return out
+
+
+def _spread(x) -> dict:
+    x = np.asarray(x, float)
+    p10, med, p90 = np.percentile(x, [10, 50, 90])
+    return {"p10": p10, "median": med, "p90": p90, "min": x.min(), "max": x.max(), "n": len(x)}
+
+
+def bench_jerk(quick: bool = False) -> dict:
+    """What jerk limits cost and what passing through waypoints saves, on seeded random paths
+    (``jerk_paths``): ``optimal_jerk`` against ``optimal`` (no jerk limit: a lower bound) and
+    against the faster of ``spline`` at its limits and ``scurve`` stopping at every
+    waypoint; ``scurve`` through the waypoints against ``scurve`` stopping; and the plan time
+    of both against the grid (5 waypoints)."""
+    from ..laws import LAWS, LawInput
+
+    def duration(method, W, lim, via, **options):
+        return LAWS[method].build(LawInput(W, None, lim, via, {}, options))[0].duration
+
+    paths = jerk_paths(20 if quick else 200)
+    to_opt, to_best, gain = [], [], []
+    for i, (W, lim) in enumerate(paths):
+        oj = duration("optimal_jerk", W, lim, "pass")
+        stop = duration("scurve", W, lim, "stop")
+        to_opt.append(oj / duration("optimal", W, lim, "pass"))
+        to_best.append(oj / min(duration("spline", W, lim, "pass"), stop))
+        if i < (10 if quick else 50):
+            gain.append(1 - duration("scurve", W, lim, "pass") / stop)
+    five = [(W[:5], lim) for W, lim in paths if len(W) >= 5][: 4 if quick else 10]
+
+    def planner(method, via, **options):
+        """Each call plans the next of the five-waypoint paths: the spread is over paths."""
+        turn = itertools.cycle(five)
+
+        def run():
+            W, lim = next(turn)
+            return LAWS[method].build(LawInput(W, None, lim, via, {}, options))
+
+        return run
+
+    group = {}
+    for grid in (20, 40, 80, 160, 320):
+        group[f"optimal_jerk, 5 waypoints x 5 joints, grid {grid}"] = planner(
+            "optimal_jerk", "pass", grid=grid
+        )
+    group["optimal, 5 waypoints x 5 joints, grid 1000"] = planner("optimal", "pass")
+    group["scurve pass, 5 waypoints x 5 joints"] = planner("scurve", "pass")
+    group["scurve stop, 5 waypoints x 5 joints"] = planner("scurve", "stop")
+    per_plan = time_interleaved(group, len(five) * (1 if quick else 3), warmup=1)
+    return {
+        "cases": per_plan,
+        "jerk": {
+            "optimal_jerk / optimal": _spread(to_opt),
+            "optimal_jerk / min(spline, scurve stop)": _spread(to_best),
+            "scurve: 1 - pass / stop": _spread(gain),
+        },
+    }
 
 
 # ----------------------------------------------------------------------------- verdict
