@@ -129,8 +129,8 @@ def _phases(d: float, vp: float, T: float, a: float, j: float, sign: float):
 
 
 def build(spec: LawInput) -> Built:
-    if spec.via == "stop" and not spec.boundary:
-        return _rest_to_rest(spec)
+    if not spec.boundary and (spec.via == "stop" or len(spec.waypoints) == 2):
+        return _rest_to_rest(spec)  # at rest at every waypoint: the closed forms
     return _through_states(spec)
 
 
