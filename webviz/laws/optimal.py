@@ -289,8 +289,12 @@ def _usage(pp: PiecewisePoly, kind: np.ndarray, axis: np.ndarray, vmax, amax) ->
     return out
 
 
+QUANTITY = ("vel", "acc", "jerk")  # kind 0, 1, 2
+
+
 def _intervals(t, kind, axis, used):
-    """Merge consecutive grid intervals with the same constraint in use (others dropped)."""
+    """Merge consecutive grid intervals (t[i], t[i + 1]) with the same constraint in use,
+    (kind, axis), into (t0, t1, quantity, axis); intervals not ``used`` are dropped."""
     out = []
     start = None
     for i in range(len(kind) + 1):
@@ -302,9 +306,7 @@ def _intervals(t, kind, axis, used):
             and axis[i] == axis[start]
         )
         if start is not None and not same:
-            out.append(
-                (float(t[start]), float(t[i]), ("vel", "acc")[kind[start]], int(axis[start]))
-            )
+            out.append((float(t[start]), float(t[i]), QUANTITY[kind[start]], int(axis[start])))
             start = None
         if start is None and i < len(kind) and used[i]:
             start = i

@@ -75,7 +75,7 @@ from ..errors import InfeasibleError, InvalidInputError
 from ..limits import ResolvedLimits
 from ..ppoly import PiecewisePoly
 from ._base import Built, Law, LawInput, Option
-from .optimal import _grid, _path
+from .optimal import _grid, _intervals, _path
 from .scurve import _phases, fastest1
 from .spline import KNOTS
 
@@ -661,22 +661,7 @@ def _active(pp: PiecewisePoly, vmax, amax, jmax) -> tuple:
     best = flat.argmax(axis=1)
     kind, axis = np.divmod(best, use.shape[2])
     used = flat[np.arange(len(h)), best] >= ACTIVE
-    out, start = [], None
-    names = ("vel", "acc", "jerk")
-    for i in range(len(h) + 1):
-        same = (
-            start is not None
-            and i < len(h)
-            and used[i]
-            and kind[i] == kind[start]
-            and axis[i] == axis[start]
-        )
-        if start is not None and not same:
-            out.append((float(pp.x[start]), float(pp.x[i]), names[kind[start]], int(axis[start])))
-            start = None
-        if start is None and i < len(h) and used[i]:
-            start = i
-    return tuple(out)
+    return _intervals(pp.x, kind, axis, used)
 
 
 LAW = Law(
