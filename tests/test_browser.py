@@ -238,7 +238,7 @@ def test_two_browser_contexts_stay_isolated(browser, app):
 def test_the_compare_view_overlays_paths_and_tabulates_metrics(tab):
     tab.tab("Compare")
     for method in ("scurve", "optimal"):
-        tab.page.get_by_label(f"compare {method}").check()
+        tab.page.get_by_label(f"compare {method}", exact=True).check()
     assert tab.wait_for(
         lambda: [r.method for r in tab.session.state.compared] == ["scurve", "optimal"]
     )
