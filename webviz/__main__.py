@@ -278,12 +278,10 @@ def _floats(text: str):
     return values[0] if len(values) == 1 else tuple(values)
 
 
-_BOUNDARY = ("v0", "v1", "a0", "a1", "j0", "j1")
-
-
 def _plan(args) -> int:
     from .files import read_waypoints, write_csv
     from .laws import LAWS
+    from .laws._base import BOUNDARY_KEYS
     from .limits import Limits
     from .metrics import metrics
     from .planning import plan
@@ -311,7 +309,7 @@ def _plan(args) -> int:
         q_start=args.q_start,
         on_violation="report" if args.allow_violations else "raise",
         **options,
-        **{k: getattr(args, k) for k in _BOUNDARY if getattr(args, k, None) is not None},
+        **{k: getattr(args, k) for k in BOUNDARY_KEYS if getattr(args, k, None) is not None},
     )
     csv_path, json_path = write_csv(traj, args.out)
     m = metrics(traj)
