@@ -259,9 +259,9 @@ def test_a_given_duration_with_and_without_boundary_states():
 
 def test_an_end_state_the_limits_forbid_is_named():
     W = [[0.0] * 5, [1.0] * 5]
-    with pytest.raises(webviz.InvalidInputError, match=r"v1\[2\] = 9 must be within"):
+    with pytest.raises(webviz.InvalidInputError, match=r"v1\[2\] = 9.0 must be within"):
         webviz.plan("scurve", W, v1=[0, 0, 9, 0, 0])
-    with pytest.raises(webviz.InvalidInputError, match=r"a1\[0\] = 9 cannot be reached"):
+    with pytest.raises(webviz.InvalidInputError, match=r"a1\[0\] = 9.0 cannot be reached"):
         webviz.plan("scurve", W, v1=[-6, 0, 0, 0, 0], a1=[9, 0, 0, 0, 0])
 
 

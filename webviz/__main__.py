@@ -147,8 +147,7 @@ def _parser() -> argparse.ArgumentParser:
         "--only",
         action="append",
         metavar="SECTION",
-        help="run only this section (repeatable): kinematics, laws, methods, quality, jerk, "
-        "verdict, robots, oracles, app",
+        help="run only this section (repeatable): " + ", ".join(_bench_sections()),
     )
     bench.add_argument(
         "--svg", metavar="PATH", help="also write a chart of the methods and quality sections"
@@ -226,6 +225,12 @@ def _arm(args):
             raise InvalidInputError(f"--package-dir {item!r} must be NAME=PATH")
         packages[name] = path
     return load_arm(args.robot or args.urdf, tip=args.tip, package_dirs=packages)
+
+
+def _bench_sections() -> tuple[str, ...]:
+    from .bench import SECTIONS
+
+    return tuple(SECTIONS)
 
 
 def _methods() -> tuple[str, ...]:

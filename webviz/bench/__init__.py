@@ -92,10 +92,10 @@ def chart_svg(result: dict) -> str:
     task motion under the same limits."""
     cases = result["sections"]["methods"]["cases"]
     rows = result["sections"]["quality"]["quality"]
-    labels = {r["label"]: r["method"] for r in rows}
+    methods = list(dict.fromkeys(r["method"] for r in rows))
     width, bar, gap, left = 760, 14, 14, 92
     top = 40
-    height = top + len(labels) * (2 * bar + gap) + 40
+    height = top + len(methods) * (2 * bar + gap) + 40
 
     def find(method, space):
         for k, s in cases.items():
@@ -104,8 +104,8 @@ def chart_svg(result: dict) -> str:
                 return s["median"] * 1e3
         return float("nan")
 
-    times = {(m, sp): find(m, sp) for m in set(labels.values()) for sp in ("joint", "task")}
-    durations = {r["label"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
+    times = {(m, sp): find(m, sp) for m in methods for sp in ("joint", "task")}
+    durations = {r["method"]: r["duration"] for r in rows if r["motion"] == "seed task motion"}
     tmax = max(v for v in times.values() if v == v)
     dmax = max(durations.values())
     half = (width - left - 40) / 2
@@ -117,9 +117,9 @@ def chart_svg(result: dict) -> str:
         f'<text x="{left + half + 30}" y="18" font-size="13">duration, seed task motion (s)</text>',
     ]
     colors = {"joint": "#3182bd", "task": "#e6550d"}
-    for i, (label, m) in enumerate(labels.items()):
+    for i, m in enumerate(methods):
         y = top + i * (2 * bar + gap)
-        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{label}</text>')
+        out.append(f'<text x="{left - 6}" y="{y + bar + 4}" text-anchor="end">{m}</text>')
         for j, sp in enumerate(("joint", "task")):
             v = times[(m, sp)]
             w = 0 if v != v else (half - 40) * v / tmax
@@ -128,7 +128,7 @@ def chart_svg(result: dict) -> str:
                 f'fill="{colors[sp]}"/>'
             )
             out.append(f'<text x="{left + w + 4:.1f}" y="{y + j * bar + bar - 4}">{v:.2f}</text>')
-        d = durations.get(label, 0.0)
+        d = durations.get(m, 0.0)
         w = (half - 40) * d / dmax
         x0 = left + half + 30
         out.append(

@@ -339,7 +339,9 @@ def bench_quality(quick: bool = False) -> dict:
     rows = []
     for label, (W, space) in sets.items():
         for method in METHODS:
-            for via in LAWS[method].vias[::-1]:  # pass first: the law's way through waypoints
+            # pass first (the law's way through waypoints); two waypoints: one motion either way
+            vias = LAWS[method].vias[::-1] if len(W) > 2 else LAWS[method].vias[:1]
+            for via in vias:
                 t0 = time.perf_counter()
                 traj = plan(method, W, space=space, samples=1000, via=via, on_violation="report")
                 seconds = time.perf_counter() - t0
@@ -349,7 +351,7 @@ def bench_quality(quick: bool = False) -> dict:
                         "motion": label,
                         "method": method,
                         "via": via,
-                        "label": method if len(LAWS[method].vias) == 1 else f"{method} {via}",
+                        "label": method if len(vias) == 1 else f"{method} {via}",
                         "duration": traj.duration,
                         "vel_pct": float(m.percent["vel"].max()),
                         "acc_pct": float(m.percent["acc"].max()),

@@ -596,7 +596,7 @@ def _along(spec: LawInput) -> Built:
     module's docstring)."""
     q = spec.waypoints
     vmax, amax, jmax = spec.limits.vel, spec.limits.acc, spec.limits.jerk
-    grid = int(GRID.validate(spec.options.get("grid", DEFAULT_GRID)))
+    grid = int(spec.options.get("grid", DEFAULT_GRID))  # validated by build
     knots, spline = _path(q, spec.options.get("knots", KNOTS.default))
     s = _graded(knots, max(grid // COARSE, 8))
     speed = np.linalg.norm(spline(s, 1), axis=1)

@@ -206,23 +206,6 @@ def _axis_coefficients(phases, q, x):
 # ----------------------------------------------------------------------------- any states
 
 
-def _check_target(name: str, v1, a1, lim) -> None:
-    """The end state must be one the limits allow arriving in (a start state may be outside:
-    it is braked first)."""
-    for i in range(len(v1)):
-        vm, am, jm = lim.vel[i], lim.acc[i], lim.jerk[i]
-        if abs(v1[i]) > vm:
-            raise InvalidInputError(f"v{name}[{i}] = {v1[i]:g} must be within +-vmax = {vm:g}")
-        if abs(a1[i]) > am:
-            raise InvalidInputError(f"a{name}[{i}] = {a1[i]:g} must be within +-amax = {am:g}")
-        before = v1[i] - a1[i] * abs(a1[i]) / (2 * jm)
-        if abs(before) > vm:
-            raise InvalidInputError(
-                f"a{name}[{i}] = {a1[i]:g} cannot be reached at v{name}[{i}] = {v1[i]:g}: the "
-                f"velocity before it, v - a|a|/(2 jmax) = {before:g}, is beyond +-vmax = {vm:g}"
-            )
-
-
 class _Segment:
     """One segment between two states, every axis's step 1 (minimum time, blocked times)."""
 
@@ -312,7 +295,10 @@ def _through_states(spec: LawInput) -> Built:
     zero = np.zeros(D)
     get = spec.boundary.get
     v0, a0, v1, a1 = (np.asarray(get(k, zero), float) for k in ("v0", "a0", "v1", "a1"))
-    _check_target("1", v1, a1, lim)
+    for i in range(D):
+        states.check_target(
+            v1[i], a1[i], lim.vel[i], lim.acc[i], lim.jerk[i], f"v1[{i}]", f"a1[{i}]"
+        )
     V, A = np.zeros((K, D)), np.zeros((K, D))
     V[0], A[0], V[-1], A[-1] = v0, a0, v1, a1
     candidates = [(_segments(q, V, A, lim), 0.0)]  # at rest at every interior waypoint

@@ -831,17 +831,24 @@ def _axis_input(p0, v0, a0, pf, vf, af, v, a, j, index: int | None = None):
     p0, v0, a0, pf, vf, af = st
     v, a, j = lim
     sfx = "" if index is None else f"[{index}]"
+    check_target(vf, af, v, a, j, f"vf{sfx}", f"af{sfx}")
+    return p0, v0, a0, pf, vf, af, v, a, j
+
+
+def check_target(vf, af, v, a, j, vname="vf", aname="af") -> None:
+    """A target state must be one the limits allow arriving in: |vf| <= v, |af| <= a, and the
+    velocity where the acceleration was last zero, vf - af |af| / (2 j), within +-v (a start
+    state may be outside: it is braked first). InvalidInputError naming ``vname``/``aname``."""
     if abs(vf) > v:
-        raise InvalidInputError(f"vf{sfx} = {vf} must be within +-vmax = {v}")
+        raise InvalidInputError(f"{vname} = {vf} must be within +-vmax = {v}")
     if abs(af) > a:
-        raise InvalidInputError(f"af{sfx} = {af} must be within +-amax = {a}")
+        raise InvalidInputError(f"{aname} = {af} must be within +-amax = {a}")
     v_before = vf - af * abs(af) / (2 * j)  # the velocity where a was last zero
     if abs(v_before) > v:
         raise InvalidInputError(
-            f"af{sfx} = {af} cannot be reached at vf{sfx} = {vf}: the velocity before it, "
-            f"vf - af |af| / (2 jmax) = {v_before}, is beyond +-vmax = {v}"
+            f"{aname} = {af} cannot be reached at {vname} = {vf}: the velocity before "
+            f"it, vf - af |af| / (2 jmax) = {v_before}, is beyond +-vmax = {v}"
         )
-    return p0, v0, a0, pf, vf, af, v, a, j
 
 
 # ----------------------------------------------------------------------------------------------
