@@ -3,6 +3,8 @@ import pytest
 
 import webviz
 
+from browserkit import ARGS, CHROMIUM, Tab, require_browser
+
 
 @pytest.fixture(scope="session")
 def arm():
@@ -47,3 +49,32 @@ class Recorder:
 
     def download(self, name, data):
         self.files[name] = data
+
+
+# -- browser tests (tests/browserkit.py): one app server per module, one browser per module
+
+
+@pytest.fixture(scope="module")
+def app():
+    require_browser()
+    from webviz.ui.app import start
+
+    a = start(host="127.0.0.1", port=0)
+    yield a
+    a.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    pw = require_browser()
+    with pw.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def tab(browser, app):
+    t = Tab(browser, app)
+    yield t
+    t.close()

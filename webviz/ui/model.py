@@ -202,9 +202,12 @@ def jog(arm: Arm, q, direction: str, step: float = 0.01) -> tuple[np.ndarray, fl
     return q, moved
 
 
-def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
-    """Plan the waypoints (tool positions, K x 3) with these settings; raises WebvizError."""
-    W = np.asarray(waypoints, dtype=float).reshape(-1, 3)
+def compute(
+    arm: Arm, waypoints, settings: Settings, q_start=None, kind: str = "position"
+) -> Outcome:
+    """Plan the waypoints (``kind`` "position": tool positions, K x 3; "joint": joint values,
+    K x dof) with these settings; raises WebvizError."""
+    W = np.asarray(waypoints, dtype=float).reshape(-1, arm.dof if kind == "joint" else 3)
     if len(W) < 2:
         raise WebvizError("add at least 2 waypoints (click in the scene, or upload a file)")
     law = LAWS[settings.method]
@@ -213,7 +216,7 @@ def compute(arm: Arm, waypoints, settings: Settings, q_start=None) -> Outcome:
     traj = plan(
         settings.method,
         W,
-        kind="position",
+        kind=kind,
         space=settings.space,
         arm=arm,
         duration=None if settings.fastest else settings.duration,
@@ -358,7 +361,13 @@ class CompareRow:
 
 
 def compare(
-    arm: Arm, waypoints, settings: Settings, methods, q_start=None, known: Outcome | None = None
+    arm: Arm,
+    waypoints,
+    settings: Settings,
+    methods,
+    q_start=None,
+    known: Outcome | None = None,
+    kind: str = "position",
 ) -> list[CompareRow]:
     """The same waypoints, limits and space with each of ``methods``; a failure is a row.
     ``known``: an outcome already computed with ``settings`` (its method is not planned again)."""
@@ -376,6 +385,7 @@ def compare(
                         waypoints,
                         replace(settings, method=method, options=()),
                         q_start=q_start,
+                        kind=kind,
                     ),
                 )
             )

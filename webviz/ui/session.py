@@ -154,9 +154,10 @@ class Session:
             arm = self.state.arm
             settings = self.trajectory.settings(arm)
             points = np.array(self.state.waypoints)
+            kind = self.state.kind
             q_start = self.state.q.copy()
         try:
-            outcome = model.compute(arm, points, settings, q_start=q_start)
+            outcome = model.compute(arm, points, settings, q_start=q_start, kind=kind)
         except WebvizError as exc:
             self._error("Cannot plan", str(exc))
             return None
@@ -168,7 +169,9 @@ class Session:
             st.play_t = min(st.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
             methods = self.compare.methods()
-        rows = model.compare(arm, points, settings, methods, q_start=q_start, known=outcome)
+        rows = model.compare(
+            arm, points, settings, methods, q_start=q_start, known=outcome, kind=kind
+        )
         with self.lock:
             if self._closed.is_set() or arm is not self.state.arm:
                 return None

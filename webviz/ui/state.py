@@ -27,6 +27,7 @@ class State:
         self.arm = arm
         self.q = model.start_pose(arm)
         self.waypoints: list[np.ndarray] = model.default_waypoints(arm, self.q)
+        self.kind = "position"  # the waypoints are tool positions (m), or "joint" values
         self.selected = 0
         self.outcome: model.Outcome | None = None
         self.compared: list = []
