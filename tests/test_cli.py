@@ -107,6 +107,7 @@ BAD = [
     (["--method", "octic"], "unknown method 'octic'"),
     (["--waypoints", "seed.yml"], r"waypoints\[3\] = \(0.05, -0.25, 0.45\) m is out of reach"),
     (["--method", "trapezoid", "--duration", "0.01"], "too short for trapezoid"),
+    (["--out", "traj.txt"], r"traj.txt: unknown trajectory format '.txt'; use .csv"),
 ]
 
 
@@ -221,3 +222,26 @@ def test_a_bad_robot_is_one_line_before_any_server_starts(tmp_path):
     out = webviz("--robot", "ur99", "--port", "0", cwd=tmp_path)
     assert out.returncode == 2 and out.stderr.count("\n") == 1
     assert "unknown robot 'ur99'" in out.stderr
+
+
+def test_check_finds_the_robot_a_sidecar_names_without_robot_flags(tmp_path):
+    import webviz as wv
+    from webviz.robot_chain import home
+
+    ur5 = wv.load_arm("ur5")
+    q0 = np.array(home(ur5))
+    traj = wv.plan("quintic", [q0, q0 + 0.2], arm=ur5, samples=40)
+    wv.write_csv(traj, tmp_path / "ur5.csv")
+    out = webviz("check", "ur5.csv", cwd=tmp_path)  # the sidecar says ur5; no --robot needed
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "of 6 joints" in out.stdout
+    (tmp_path / "ur5.json").unlink()  # without it: the seed's arm, whose joints are not there
+    out = webviz("check", "ur5.csv", cwd=tmp_path)
+    assert out.returncode == 2 and "no column for joint 'base_yaw'" in out.stderr
+
+
+def test_help_lists_replay_and_the_output_formats(tmp_path):
+    out = webviz("--help", cwd=tmp_path)
+    assert out.returncode == 0 and "replay" in out.stdout
+    out = webviz("plan", "--help", cwd=tmp_path)
+    assert ".yaml" in out.stdout and ".npz" in out.stdout

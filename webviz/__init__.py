@@ -1,5 +1,6 @@
 """webviz: a browser lab for robot-arm trajectories, and the planning back end behind it."""
 
+from . import replay as replay
 from . import robots as robots
 from .arm import Arm as Arm
 from .arm import load_arm as load_arm
@@ -13,8 +14,13 @@ from .errors import SingularityError as SingularityError
 from .errors import UnreachableError as UnreachableError
 from .errors import WebvizError as WebvizError
 from .files import read_csv as read_csv
+from .files import read_npz as read_npz
+from .files import read_ros_yaml as read_ros_yaml
 from .files import read_waypoints as read_waypoints
 from .files import write_csv as write_csv
+from .files import write_npz as write_npz
+from .files import write_ros_yaml as write_ros_yaml
+from .files import write_trajectory as write_trajectory
 from .kinematics import BRANCHES as BRANCHES
 from .kinematics import IKResult as IKResult
 from .kinematics import ToolTarget as ToolTarget

@@ -1,7 +1,7 @@
-"""The command line: ``python -m webviz [serve | plan | check | bench | robots]`` (no command:
-serve). Every command that needs a robot takes ``--robot NAME`` (an installed robot, see
-``robots``) or ``--urdf PATH`` (any serial-chain URDF), with ``--tip LINK`` and
-``--package-dir NAME=PATH``; the default is webviz's built-in 5-DOF arm."""
+"""The command line: ``python -m webviz [serve | plan | check | replay | bench | robots |
+methods]`` (no command: serve). Every command that needs a robot takes ``--robot NAME`` (an
+installed robot, see ``robots``) or ``--urdf PATH`` (any serial-chain URDF), with ``--tip LINK``
+and ``--package-dir NAME=PATH``; the default is webviz's built-in 5-DOF arm."""
 
 from __future__ import annotations
 
@@ -29,9 +29,10 @@ def _parser() -> argparse.ArgumentParser:
     _serve_options(sub.add_parser("serve", help="start the browser app (the default)"))
     p = sub.add_parser(
         "plan",
-        help="plan a trajectory from a waypoint file, write CSV + JSON",
-        description="Plan a trajectory and write it as CSV with a JSON sidecar. "
-        "Units: SI and radians.",
+        help="plan a trajectory from a waypoint file, write CSV + JSON, ROS 2 YAML or .npz",
+        description="Plan a trajectory and write it: as CSV with a JSON sidecar (.csv), as a "
+        "ROS 2 trajectory_msgs/msg/JointTrajectory (.yaml or .yml) or as a NumPy archive "
+        "(.npz), by the extension of --out. Units: SI and radians.",
     )
     p.add_argument("--method", required=True, help="one of: " + ", ".join(_methods()))
     p.add_argument(
@@ -108,19 +109,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out",
         required=True,
-        metavar="traj.csv",
-        help="CSV to write; the sidecar gets the same name with .json",
+        metavar="FILE",
+        help="traj.csv (CSV + traj.json sidecar), traj.yaml or traj.yml (ROS 2 "
+        "JointTrajectory: the joints' positions, velocities, accelerations; time_from_start "
+        "to 1 ns) or traj.npz (every array and the sidecar)",
     )
     c = sub.add_parser(
         "check",
-        help="audit a trajectory CSV against the robot's limits",
-        description="Audit a trajectory CSV (a 't' column and one column per "
+        help="audit a trajectory file (CSV, ROS 2 YAML, .npz) against the robot's limits",
+        description="Audit a trajectory: a CSV (a 't' column and one column per "
         "joint, named after the robot's joints; optional <joint>_vel, _acc, "
-        "_jerk): time stamps, joint range, speed (and acceleration / jerk "
-        "when given), the ground. Exit status: 0 clean, 1 violations found, "
-        "2 bad input.",
+        "_jerk), a ROS 2 JointTrajectory in YAML (.yaml/.yml; its joint_names must "
+        "include the robot's) or a webviz .npz: time stamps, joint range, speed (and "
+        "acceleration / jerk when given), the ground. Exit status: 0 clean, 1 violations "
+        "found, 2 bad input.",
     )
-    c.add_argument("file", metavar="FILE", help="the trajectory CSV")
+    c.add_argument("file", metavar="FILE", help="the trajectory: .csv, .yaml/.yml or .npz")
     _robot_options(c)
     c.add_argument(
         "--vmax",
@@ -140,6 +144,18 @@ def _parser() -> argparse.ArgumentParser:
         metavar="J",
         help="joint jerk limit, rad/s^3 (default: the sidecar's, else none)",
     )
+    r = sub.add_parser(
+        "replay",
+        help="write a self-contained HTML replay of a planned trajectory",
+        description="Write one HTML file that replays a trajectory webviz planned, offline "
+        "(it loads nothing from the network): the robot moving in 3D with play/pause and a "
+        "time slider, the position, velocity, acceleration and jerk plots with a cursor at "
+        "the replay's time, and the limits table with every violation. FILE: the JSON "
+        "sidecar 'webviz plan' writes (traj.json: the plan is redone from its "
+        "plan_arguments, on the robot it names), the CSV beside it, or a webviz .npz.",
+    )
+    r.add_argument("file", metavar="FILE", help="traj.json, traj.csv (with its traj.json) or .npz")
+    r.add_argument("-o", "--out", required=True, metavar="OUT.html", help="the HTML to write")
     bench = sub.add_parser("bench", help="time the planning back end (medians and spread)")
     bench.add_argument("--quick", action="store_true", help="fewer repetitions (under 30 s)")
     bench.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -284,13 +300,14 @@ def _floats(text: str):
 
 
 def _plan(args) -> int:
-    from .files import read_waypoints, write_csv
+    from .files import read_waypoints, trajectory_format, write_trajectory
     from .laws import LAWS
     from .laws._base import BOUNDARY_KEYS
     from .limits import Limits
     from .metrics import metrics
     from .planning import plan
 
+    trajectory_format(args.out)  # an unknown format is refused before any planning
     arm = _arm(args)
     waypoints, kind = read_waypoints(args.waypoints, arm)
     options = {
@@ -316,9 +333,9 @@ def _plan(args) -> int:
         **options,
         **{k: getattr(args, k) for k in BOUNDARY_KEYS if getattr(args, k, None) is not None},
     )
-    csv_path, json_path = write_csv(traj, args.out)
+    written = write_trajectory(traj, args.out)
     m = metrics(traj)
-    print(f"{traj.method}, {traj.space} space: {m.summary()} -> {csv_path}, {json_path}")
+    print(f"{traj.method}, {traj.space} space: {m.summary()} -> {', '.join(map(str, written))}")
     for v in m.violations:
         print(f"webviz: violation: {v.describe()}", file=sys.stderr)
     return 0
@@ -328,12 +345,28 @@ def _check(args) -> int:
     from .check import check
     from .limits import Limits
 
-    arm = _arm(args)
+    named = args.robot or args.urdf or args.tip or args.package_dirs
+    arm = _arm(args) if named else None  # None: the robot a webviz sidecar names, else the seed's
     report = check(args.file, arm=arm, limits=Limits(args.vmax, args.amax, args.jmax))
     for v in report.violations:
         print(v.describe())
     print(report.summary())
     return 0 if report.ok else 1
+
+
+def _replay(args) -> int:
+    import time
+
+    from .replay import load_trajectory, write_replay
+
+    start = time.perf_counter()
+    traj = load_trajectory(args.file)
+    path, size = write_replay(traj, args.out)
+    print(
+        f"replay of {traj.method}, {traj.space} space, {traj.duration:.4g} s on "
+        f"{traj.arm.name} -> {path} ({size / 1e6:.2f} MB, {time.perf_counter() - start:.2f} s)"
+    )
+    return 0
 
 
 def _bench(args) -> int:
@@ -411,6 +444,8 @@ def main(argv: list[str] | None = None) -> int:
             return _bench(args)
         if args.command == "check":
             return _check(args)
+        if args.command == "replay":
+            return _replay(args)
         if args.command == "robots":
             return _robots()
         if args.command == "methods":

@@ -3,7 +3,11 @@
 A trajectory from elsewhere (a MoveIt/TOTG output exported to CSV, a colleague's file) is
 samples only: a ``t`` column and one column per joint, named after the robot's joints, with
 optional ``<joint>_vel``, ``<joint>_acc``, ``<joint>_jerk`` columns. webviz's own CSV is one of
-these (in task space its joint columns carry the joint angles).
+these (in task space its joint columns carry the joint angles). The same columns come from a
+ROS 2 JointTrajectory in YAML (``.yaml``/``.yml``, as ``ros2 topic echo`` prints one or
+``webviz plan --out traj.yaml`` writes it: ``time_from_start`` is ``t``, ``joint_names`` name
+the positions, velocities and accelerations) and from a webviz ``.npz`` (``t``, ``q`` and the
+joints' exact derivatives, with the sidecar inside).
 
 What is checked, at the samples and between them as far as samples allow:
 - the time stamps: finite, strictly increasing (a repeated or backward stamp is reported);
@@ -74,9 +78,11 @@ class Report:
 def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None) -> Report:
     """Audit a trajectory (see the module docstring).
 
-    ``source``: a CSV path; a ``webviz.Trajectory``; or a mapping with ``t`` (N,) and one (N,)
-    array per joint name (optional ``<joint>_vel`` ...). ``arm``: the robot (default: the one
-    a webviz sidecar or the Trajectory names, else webviz's arm). ``limits``: the robot's
+    ``source``: the path of a CSV, a ROS 2 JointTrajectory YAML (.yaml/.yml) or a webviz .npz;
+    a ``webviz.Trajectory``; or a mapping with ``t`` (N,) and one (N,) array per joint name
+    (optional ``<joint>_vel`` ...). ``arm``: the robot (default: the one a webviz sidecar or
+    the Trajectory names, else webviz's arm; a ROS message names no robot, only its joints,
+    which must include the robot's). ``limits``: the robot's
     joint limits to hold the motion to; what it leaves out is the URDF's speed, and the
     acceleration / jerk recorded in a webviz sidecar, if any.
     """
@@ -89,7 +95,7 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
     if isinstance(source, (str, Path)):
         columns, recorded = read_columns(Path(source))
         if arm is None and recorded.get("robot"):
-            arm = _recorded_arm(recorded["robot"], Path(source))
+            arm = recorded_arm(recorded["robot"], Path(source))
     elif isinstance(source, Trajectory):
         arm = source.arm if arm is None else arm
         columns = {"t": np.asarray(source.t)}
@@ -108,6 +114,14 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
             f"columns, got {type(source).__name__}"
         )
     arm = default_arm() if arm is None else arm
+    named = recorded.get("joint_names")  # a ROS message's joint_names
+    missing = [j for j in arm.joint_names if named is not None and j not in named]
+    if missing:
+        raise InvalidInputError(
+            f"{source}: its joint_names ({', '.join(named)}) do not include {arm.name}'s "
+            f"joint {missing[0]!r} (its joints: {', '.join(arm.joint_names)}); give the robot "
+            "the trajectory is for (--robot NAME or --urdf PATH; arm= from Python)"
+        )
     limits = as_limits("limits", limits)
     fields = {q: getattr(limits, q) for q in QUANTITIES}
     for q in ("acc", "jerk"):  # what the caller leaves out, the sidecar may have recorded
@@ -118,8 +132,15 @@ def check(source, *, arm: Arm | None = None, limits: Limits | dict | None = None
 
 
 def read_columns(path: Path) -> tuple[dict, dict]:
-    """The columns of a trajectory CSV (name -> (N,) floats), and the robot limits recorded
-    in its webviz sidecar (quantity -> list, or {})."""
+    """The columns of a trajectory file (name -> (N,) floats), and what it records of the
+    robot: from a webviz sidecar its acc / jerk limits (quantity -> list) and ``robot``; from
+    a ROS message its ``joint_names``. By extension: .yaml/.yml a ROS 2 JointTrajectory,
+    .npz a webviz archive, anything else a CSV."""
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return _ros_columns(path)
+    if suffix == ".npz":
+        return _npz_columns(path)
     if not path.exists():
         raise InvalidInputError(f"{path} does not exist")
     if not path.is_file():
@@ -166,18 +187,66 @@ def read_columns(path: Path) -> tuple[dict, dict]:
     side = path.with_suffix(".json")
     if side.exists():
         try:
-            meta = json.loads(side.read_text())
-            recorded = {
-                q: v for q, v in (meta.get("joint_limits") or {}).items() if q in ("acc", "jerk")
-            }
-            if isinstance(meta.get("robot"), dict):
-                recorded["robot"] = meta["robot"]
-        except (OSError, ValueError, AttributeError):
+            recorded = _recorded(json.loads(side.read_text()))
+        except (OSError, ValueError):
             recorded = {}
     return columns, recorded
 
 
-def _recorded_arm(robot: dict, path: Path) -> Arm:
+def _recorded(meta) -> dict:
+    """What a webviz sidecar records of the robot: acc / jerk limits and ``robot``."""
+    try:
+        recorded = {
+            q: v for q, v in (meta.get("joint_limits") or {}).items() if q in ("acc", "jerk")
+        }
+        if isinstance(meta.get("robot"), dict):
+            recorded["robot"] = meta["robot"]
+    except AttributeError:
+        return {}
+    return recorded
+
+
+def _ros_columns(path: Path) -> tuple[dict, dict]:
+    """A ROS 2 JointTrajectory's columns: t, and per joint its positions, velocities and
+    accelerations (those the points give)."""
+    from .files import read_ros_yaml
+
+    message = read_ros_yaml(path)
+    names = message["joint_names"]
+    columns = {"t": message["t"]}
+    for field, suffix in (("positions", ""), ("velocities", "_vel"), ("accelerations", "_acc")):
+        block = message[field]
+        if block is not None:
+            columns.update({f"{name}{suffix}": block[:, j] for j, name in enumerate(names)})
+    return columns, {"joint_names": names}
+
+
+def _npz_columns(path: Path) -> tuple[dict, dict]:
+    """A webviz archive's columns: t, the joints' values and their exact derivatives (where
+    the archive has them: not for a task-space trajectory read from a CSV)."""
+    from .files import load_npz
+
+    arrays, meta = load_npz(path)
+    names = [str(n) for n in arrays["joint_names"]]
+    columns = {"t": arrays["t"]}
+    for key, suffix in (("q", ""), ("q_vel", "_vel"), ("q_acc", "_acc"), ("q_jerk", "_jerk")):
+        block = arrays.get(key)
+        if block is None or (key != "q" and np.isnan(block).all()):
+            continue
+        bad = ~np.isfinite(block)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise InvalidInputError(
+                f"{path}: {key}[{i}, {j}] ({names[j]}) is {block[i, j]}, not a finite number"
+            )
+        columns.update({f"{name}{suffix}": block[:, j] for j, name in enumerate(names)})
+    if not np.isfinite(arrays["t"]).all():
+        i = int(np.flatnonzero(~np.isfinite(arrays["t"]))[0])
+        raise InvalidInputError(f"{path}: t[{i}] is {arrays['t'][i]}, not a finite number")
+    return columns, _recorded(meta)
+
+
+def recorded_arm(robot: dict, path: Path) -> Arm:
     """The robot a webviz sidecar names: by its name when installed, else its URDF."""
     from .arm import load_arm
 
