@@ -101,9 +101,11 @@ def test_joint_waypoints_upload_by_joint_name(server):
         order = names[::-1]
         rows = "\n".join(",".join(str(v) for v in row[::-1]) for row in q)
         s.upload("w.csv", (",".join(order) + "\n" + rows + "\n").encode())
-        np.testing.assert_allclose(s.state.waypoints, webviz.fk(s.arm, q)[:, :3, 3])
+        assert s.state.kind == "joint"  # kept as joints, in the arm's order
+        np.testing.assert_array_equal(s.state.waypoints, q)
         s.upload("bad.csv", b"a,b,c,d,e,f\n0,0,0,0,0,0\n1,1,1,1,1,1\n")
-        assert "column 'a' is not a joint of ur5" in s.rec.notes[-1][1]
+        assert "is not one webviz reads" in s.rec.notes[-1][1]
+        assert "the joint names of ur5 in any order: " + ",".join(names) in s.rec.notes[-1][1]
     finally:
         s.close()
 
