@@ -62,6 +62,11 @@ class Tab:
         )
         self.context.route("**/*", self._route)
         self.page = self.context.new_page()
+        self.received = []  # the size of every websocket frame the page received
+        self.page.on(
+            "websocket",
+            lambda ws: ws.on("framereceived", lambda payload: self.received.append(len(payload))),
+        )
         self.page.on("console", lambda m: m.type == "error" and self.console.append(m.text))
         self.page.on("pageerror", lambda e: self.console.append(str(e)))
         t0 = time.perf_counter()

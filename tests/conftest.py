@@ -42,10 +42,13 @@ class Recorder:
     """Stands in for a browser tab's notifications and downloads (app tests)."""
 
     def __init__(self):
-        self.notes, self.files = [], {}
+        self.notes, self.files, self.good = [], {}, []
 
-    def notify(self, title, body):
-        self.notes.append((title, body))
+    def notify(self, title, body, color="red"):
+        if color == "red":  # (the errors; green notes say what went well)
+            self.notes.append((title, body))
+        else:
+            self.good.append((title, body))
 
     def download(self, name, data):
         self.files[name] = data

@@ -98,14 +98,14 @@ def test_each_methods_own_options_come_from_the_registry(session):
 
 
 def test_task_space_relabels_limits_and_keeps_each_spaces_values(session):
-    session.trajectory.vel.value = 90.0  # deg/s in joint space
+    session.trajectory.vel.value = "90"  # deg/s in joint space
     session.trajectory.space.value = "task"
     settle(session)
-    assert session.trajectory.vel.label == "vmax (m/s)" and session.trajectory.vel.value == 0.5
+    assert session.trajectory.vel.label == "vmax (m/s)" and session.trajectory.vel.value == "0.5"
     assert session.state.outcome.traj.axis_names == ("x", "y", "z")
     session.trajectory.space.value = "joint"
     settle(session)
-    assert session.trajectory.vel.value == 90.0 and session.trajectory.vel.label == "vmax (deg/s)"
+    assert session.trajectory.vel.value == "90" and session.trajectory.vel.label == "vmax (deg/s)"
     assert session.state.outcome.traj.limits.vel[0] == pytest.approx(math.radians(90.0))
 
 
@@ -178,11 +178,14 @@ def test_bad_uploads_notify_and_change_nothing(session, name, data, message):
     assert all(np.array_equal(a, b) for a, b in zip(before, session.state.waypoints))
 
 
-def test_joint_uploads_become_tool_positions(session):
+def test_joint_uploads_keep_their_joints(session):
+    Q = np.array([[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]])
     session.upload("j.yml", b"joints: [[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]")
     settle(session)
-    expected = fk(session.arm, np.array([[0, 0.2, 0.3, 0.1, 0], [0.5, 0.2, 0.3, 0.1, 0]]))
-    np.testing.assert_allclose(np.array(session.state.waypoints), expected[:, :3, 3])
+    assert session.state.kind == "joint"
+    assert np.array_equal(np.array(session.state.waypoints), Q)
+    assert np.array_equal(session.state.outcome.traj.waypoints, Q)  # planned as given
+    np.testing.assert_allclose(session.scene.handles[1].position, fk(session.arm, Q[1])[:3, 3])
 
 
 def test_export_is_the_cli_format(session, tmp_path):
@@ -218,7 +221,7 @@ def test_playback_animates_from_the_stored_trajectory(session):
 
 def test_infeasible_duration_notifies_and_keeps_the_previous_trajectory(session):
     session.trajectory.method.value = "trapezoid"
-    session.trajectory.duration.value = 0.05  # not used yet: "as fast as limits allow" is on
+    session.trajectory.duration.value = "0.05"  # not used yet: "as fast as limits allow" is on
     settle(session)
     good = session.state.outcome
     session.trajectory.fastest.value = False
@@ -230,7 +233,7 @@ def test_infeasible_duration_notifies_and_keeps_the_previous_trajectory(session)
 def test_limits_flag_what_is_over(session):
     session.trajectory.method.value = "quintic"
     session.trajectory.fastest.value = False
-    session.trajectory.duration.value = 0.3
+    session.trajectory.duration.value = "0.3"
     settle(session)
     assert "#d62728" in session.limits.table.content  # red cells
     assert "exceeds its limit" in session.limits.violations.content
@@ -263,7 +266,7 @@ def test_robot_limit_violations_are_listed_and_their_stretch_of_path_is_red(sess
 def test_task_space_table_has_the_joints_against_their_own_limits(session):
     session.trajectory.space.value = "task"
     session.trajectory.fastest.value = False
-    session.trajectory.duration.value = 0.8  # the tool is fine; its joints are not
+    session.trajectory.duration.value = "0.8"  # the tool is fine; its joints are not
     settle(session)
     traj = session.state.outcome.traj
     assert "The robot's joints, against their own limits" in session.limits.table.content
@@ -298,8 +301,14 @@ def test_joint_sliders_and_pose_readout(session):
     assert "Tool: (" in session.arm_panel.pose.content
 
 
+def pose(session, q):
+    """Pose the arm by hand, as the sliders do."""
+    session.arm_panel.set_joints(q)
+    session.on_joint_sliders()
+
+
 def test_jogging_moves_the_tool_by_resolved_rate(session):
-    session.state.q = np.array([0.3, -0.3, 1.2, 0.5, 0.0])  # elbow well bent: far from singular
+    pose(session, [0.3, -0.3, 1.2, 0.5, 0.0])  # elbow well bent: far from singular
     before = fk(session.arm, session.state.q)[:3, 3]
     session.jog("z+")
     after = fk(session.arm, session.state.q)[:3, 3]
@@ -312,7 +321,7 @@ def test_jogging_moves_the_tool_by_resolved_rate(session):
     assert session.arm_panel.joints[0].value == pytest.approx(
         math.degrees(session.state.q[0]), abs=0.01
     )
-    session.state.q = np.array([0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
+    pose(session, [0.3, 0.4, 0.05, 0.3, 0.0])  # almost stretched: cannot go far up
     session.jog("z+")
     assert "stopped short" in session.arm_panel.pose.content
 
@@ -381,7 +390,7 @@ def test_fuzz_1000_operations_no_exception_no_memory_growth(session):
         elif op == "space":
             session.trajectory.space.value = rng.choice(["joint", "task"])
         elif op == "limits":
-            session.trajectory.acc.value = float(rng.uniform(0.1, 2000.0))
+            session.trajectory.acc.value = str(float(rng.uniform(0.1, 2000.0)))
         elif op == "play":
             session.toggle_play()
         elif op == "scrub":
@@ -484,7 +493,7 @@ def test_compare_view_rows_paths_and_errors(session):
     assert html.count("<tr>") == 4 and "LDLJ" in html and "∞" in html  # trapezoid's jerk
     assert set(session.scene.compare_paths) == {"quintic", "trapezoid", "optimal"}
     session.trajectory.fastest.value = False
-    session.trajectory.duration.value = 0.2  # too short for trapezoid: a row says so, others plan
+    session.trajectory.duration.value = "0.2"  # too short for trapezoid: a row says so, others plan
     settle(session)
     assert "too short for trapezoid" in session.compare.table.content
     assert (

@@ -84,7 +84,7 @@ def test_dragging_a_waypoint_gizmo_replans(tab):
 
 def test_the_csv_download_is_a_valid_trajectory(tab, tmp_path):
     with tab.page.expect_download() as info:
-        tab.page.get_by_role("button", name="Download CSV + JSON").click()
+        tab.page.get_by_role("button", name="Download", exact=True).click()
     download = info.value
     path = tmp_path / download.suggested_filename
     download.save_as(path)
@@ -157,7 +157,7 @@ def test_a_real_robot_loads_offline_with_its_meshes_plans_and_exports(browser, u
         assert meshes, nodes[:20]
         tab.tab("Trajectory")
         with tab.page.expect_download() as info:
-            tab.page.get_by_role("button", name="Download CSV + JSON").click()
+            tab.page.get_by_role("button", name="Download", exact=True).click()
         path = tmp_path / info.value.suggested_filename
         info.value.save_as(path)
         header = path.read_text().splitlines()[0].split(",")

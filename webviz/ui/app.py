@@ -8,6 +8,7 @@ on one server never see each other's waypoints, method, playback or robot.
 
 from __future__ import annotations
 
+import gc
 import logging
 import signal
 import threading
@@ -19,6 +20,7 @@ import viser
 
 from ..arm import Arm, load_arm
 from ..kinematics import fk
+from . import client
 from .model import start_pose
 from .session import Session
 
@@ -44,8 +46,8 @@ class App:
         session = Session(
             client,
             self.arm,
-            notify=lambda title, body: client.add_notification(
-                title, body, color="red", auto_close_seconds=8.0
+            notify=lambda title, body, color="red": client.add_notification(
+                title, body, color=color, auto_close_seconds=8.0
             ),
             download=lambda name, data: client.send_file_download(
                 name, data, save_immediately=True
@@ -77,8 +79,11 @@ def start(host: str = "127.0.0.1", port: int = 8080, robot: Arm | str | Path | N
     ``load_arm`` takes (a URDF path or a robot name; default webviz's arm), loaded first."""
     arm = robot if isinstance(robot, Arm) else load_arm(robot)
     logging.getLogger("websockets").setLevel(logging.ERROR)
-    server = viser.ViserServer(host=host, port=port, verbose=False)
-    return App(server, arm)
+    server = client.server(host, port)
+    app = App(server, arm)
+    gc.collect()
+    gc.freeze()  # what start-up made lives on: collections no longer walk it (plan latency)
+    return app
 
 
 def _interrupt(signum, frame):

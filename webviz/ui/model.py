@@ -114,6 +114,8 @@ class Settings:
     jerk: float = JOINT_DEFAULTS["jerk"]
     pitch: float | None = None  # rad; None: chosen (the seed family's arms only)
     options: tuple = ()  # (name, value) of law options; each law takes those it declares
+    start: str = "arm"  # plans start from: "arm" (the Arm tab's pose), "ready" (the robot's
+    # ready pose), "from_arm" (the Arm tab's pose, and the motion starts there too)
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,22 +240,80 @@ def compute(
     return Outcome(traj, m, seconds, via, plots, series)
 
 
+PLOT_POINTS = 1200  # the most samples a plot shows (each axis's extremes always among them)
+BAD = "#d62728"  # the red of a broken limit: tables, plots and the path
+
+
+def plot_indices(traj: Trajectory, limit: int = PLOT_POINTS) -> np.ndarray:
+    """Which samples the plots show: all of them up to ``limit``, else evenly spaced ones plus
+    every axis's largest and smallest value of each quantity (so no peak is lost)."""
+    n = traj.samples
+    if n <= limit:
+        return np.arange(n)
+    keep = [np.linspace(0, n - 1, limit - 8 * traj.dim).round().astype(int)]
+    for values in (traj.pos, traj.vel, traj.acc, traj.jerk):
+        keep += [np.argmax(values, axis=0), np.argmin(values, axis=0)]
+    keep += [np.flatnonzero(np.diff(violation_mask(traj).astype(np.int8)))]
+    return np.unique(np.concatenate(keep))
+
+
 def plot_data(traj: Trajectory) -> tuple[dict, dict]:
-    """uPlot data per quantity: (t, one series per axis, then +limit and -limit), display units
-    (the limit lines where every axis shares one limit, in display units)."""
+    """uPlot data and series per quantity, in display units: t, one series per axis (the
+    palette's colours), then dashed limit lines in the axis's colour (the joint range on the
+    position plot in joint space; +-limit of each axis on the others), then the stretches
+    where the verdict finds a limit broken, shaded red on a 0..1 scale of their own.
+
+    Returns (data: quantity -> tuple of arrays, series: quantity -> tuple of dicts with the
+    uPlot series options after the x series: label, stroke, width, dash, scale, fill)."""
+    idx = plot_indices(traj)
     k = axis_scales(traj)
-    t = np.asarray(traj.t, dtype=float)
+    t = np.asarray(traj.t, dtype=float)[idx]
+    bad = violation_mask(traj)[idx]
     plots, series = {}, {}
     for order, name in enumerate(QUANTITIES):
-        values = (traj.pos, traj.vel, traj.acc, traj.jerk)[order] * k
+        values = np.asarray((traj.pos, traj.vel, traj.acc, traj.jerk)[order])[idx] * k
+        tiny = 1e-12 * max(1.0, float(np.abs(values).max(initial=0.0)))
+        values = np.where(np.abs(values) < tiny, 0.0, values)  # no "-0" in the legend
         data = [t] + [values[:, i].copy() for i in range(traj.dim)]
-        labels = list(traj.axis_names)
-        shown = np.asarray(traj.limits[order]) * k if order >= 1 else None
-        if shown is not None and np.ptp(shown) <= 1e-9 * shown.max():
-            lim = float(shown.max())
-            data += [np.full_like(t, lim), np.full_like(t, -lim)]
-            labels += ["+limit", "-limit"]
-        plots[name], series[name] = tuple(data), tuple(labels)
+        specs = [
+            {"label": a, "stroke": PALETTE[i % len(PALETTE)], "width": 2}
+            for i, a in enumerate(traj.axis_names)
+        ]
+        if order == 0:
+            bounds = np.asarray(traj.arm.limits) * k[:, None] if traj.space == "joint" else None
+        else:
+            lim = np.asarray(traj.limits[order], dtype=float) * k
+            bounds = np.stack([-lim, lim], axis=1)
+        if bounds is not None:
+            same = np.ptp(bounds, axis=0).max() <= 1e-9 * max(1.0, np.abs(bounds).max())
+            for i in range(traj.dim):
+                if not np.isfinite(bounds[i]).all() or (same and i > 0):
+                    continue
+                label = "limit"  # (lab.js keeps the legend for the axes)
+                color = "#888888" if same else PALETTE[i % len(PALETTE)]
+                for value in bounds[i]:
+                    data.append(np.full_like(t, value))
+                    specs.append(
+                        {
+                            "label": label,
+                            "stroke": color,
+                            "width": 1,
+                            "dash": (6, 4),
+                        }
+                    )
+        if bad.any():
+            data.append(np.where(bad, 1.0, np.nan))
+            specs.append(
+                {
+                    "label": "over a limit",
+                    "stroke": "rgba(214,39,40,0.0)",
+                    "fill": "rgba(214,39,40,0.22)",
+                    "width": 0,
+                    "scale": "bad",
+                    "fillTo": 0,
+                }
+            )
+        plots[name], series[name] = tuple(data), tuple(specs)
     return plots, series
 
 
@@ -368,14 +428,25 @@ def compare(
     q_start=None,
     known: Outcome | None = None,
     kind: str = "position",
-) -> list[CompareRow]:
+    stop=None,
+    progress=None,
+) -> list[CompareRow] | None:
     """The same waypoints, limits and space with each of ``methods``; a failure is a row.
-    ``known``: an outcome already computed with ``settings`` (its method is not planned again)."""
+    ``known``: an outcome already computed with ``settings`` (its method is not planned again).
+
+    ``stop()`` is asked before each method is planned: True (a newer request is pending)
+    abandons the work and returns None, the rows being stale anyway. ``progress(k, n)`` is
+    told before method k (1-based) of the n is planned."""
     rows = []
-    for method in methods:
+    methods = list(methods)
+    for k, method in enumerate(methods, 1):
         if known is not None and method == settings.method:
             rows.append(CompareRow(method, known))
             continue
+        if stop is not None and stop():
+            return None
+        if progress is not None:
+            progress(k, len(methods))
         try:
             rows.append(
                 CompareRow(
@@ -436,13 +507,14 @@ def compare_table(rows: list[CompareRow]) -> str:
     )
 
 
-COMPARE_COLORS = (
+COMPARE_COLORS = (  # one per method (9), none orange, red or yellow: the plan's own colours
     "#1f77b4",
-    "#ff7f0e",
     "#2ca02c",
-    "#d62728",
     "#9467bd",
     "#8c564b",
     "#e377c2",
     "#17becf",
+    "#7f7f7f",
+    "#393b79",
+    "#637939",
 )

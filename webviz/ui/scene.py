@@ -14,6 +14,7 @@ from ..meshes import display_model
 from . import model
 
 PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)  # the tool path, and where it breaks a limit
+PATH_GREY = (170, 170, 170)  # a path that is not the current settings' plan
 OK_GREEN, BAD_RED, IK_BLUE = (40, 170, 80), (220, 40, 40), (60, 140, 255)
 
 
@@ -105,15 +106,17 @@ class Scene:
             g.on_update(lambda event, i=i: self.on_drag(i, event.target.position, event.phase))
             self.handles.append(g)
 
-    def draw_path(self, traj) -> None:
-        """The tool path, orange, and red where the motion breaks a limit."""
-        tool = np.asarray(traj.tool)
+    def draw_path(self, traj, stale: bool = False) -> None:
+        """The tool path, orange, and red where the motion breaks a limit; all grey when it is
+        not the current settings' plan (``stale``)."""
+        idx = model.plot_indices(traj)  # (every sample up to PLOT_POINTS)
+        tool = np.asarray(traj.tool)[idx]
         pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
-        bad = model.violation_mask(traj)
+        bad = model.violation_mask(traj)[idx]
         colors = np.where(
             (bad[:-1] | bad[1:])[:, None, None],
-            np.array(PATH_RED, np.uint8),
-            np.array(PATH_ORANGE, np.uint8),
+            np.array(PATH_GREY if stale else PATH_RED, np.uint8),
+            np.array(PATH_GREY if stale else PATH_ORANGE, np.uint8),
         )
         colors = np.broadcast_to(colors, pts.shape).astype(np.uint8)
         self.path = self.sc.add_line_segments(
@@ -121,10 +124,19 @@ class Scene:
         )
 
     def draw_compare(self, rows) -> None:
+        """Each compared method's tool path in its row's colour, and a label naming it near
+        the path's end (stacked upwards where paths end together); a path and its label go
+        when the method is no longer compared."""
+        labels = self.__dict__.setdefault("compare_labels", {})  # method -> its label
+        drawn = [(i, row) for i, row in enumerate(rows) if row.outcome is not None]
+        ends = [np.asarray(row.outcome.traj.tool)[-1] for _, row in drawn]
+        size = max(
+            (float(np.ptp(row.outcome.traj.tool, axis=0).max()) for _, row in drawn), default=0
+        )
+        step = max(0.02, 0.12 * size)  # the labels' spacing: a fraction of the motion's size
+        placed: list = []
         shown = set()
-        for i, row in enumerate(rows):
-            if row.outcome is None:
-                continue
+        for (i, row), end in zip(drawn, ends):
             tool = np.asarray(row.outcome.traj.tool)
             pts = np.stack([tool[:-1], tool[1:]], axis=1).astype(np.float32)
             color = model.COMPARE_COLORS[i % len(model.COMPARE_COLORS)]
@@ -132,10 +144,22 @@ class Scene:
             self.compare_paths[row.method] = self.sc.add_line_segments(
                 f"/compare/{row.method}", pts, colors=rgb, thickness=2.0, thickness_units="screen"
             )
+            above = sum(float(np.linalg.norm(end - p)) < step for p in placed)
+            placed.append(end)
+            labels[row.method] = self.sc.add_label(
+                f"/compare_labels/{row.method}",
+                row.method,
+                position=tuple(end + np.array([0.0, 0.0, step * (above + 2)])),
+                anchor="bottom-left",
+                font_screen_scale=0.8,
+            )
             shown.add(row.method)
         for method in list(self.compare_paths):
             if method not in shown:
                 self.compare_paths.pop(method).remove()
+                label = labels.pop(method, None)
+                if label is not None:
+                    label.remove()
 
     def clear_paths(self) -> None:
         if self.path is not None:

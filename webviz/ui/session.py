@@ -11,6 +11,7 @@ pool, so the state is guarded by one lock per session.
 from __future__ import annotations
 
 import threading
+import time
 from contextlib import contextmanager
 
 import numpy as np
@@ -18,18 +19,20 @@ import viser
 
 from ..arm import Arm, load_arm
 from ..errors import WebvizError
-from ..files import csv_bytes, sidecar_bytes
+from ..files import csv_bytes, npz_bytes, ros_yaml_bytes, sidecar_bytes
 from ..kinematics import fk
 from . import model
 from .panels.arm import ArmPanel, current_choice
 from .panels.compare import ComparePanel
-from .panels.limits import LimitsPanel
 from .panels.plots import PlotsPanel
-from .panels.trajectory import TrajectoryPanel
+from .panels.trajectory import EXPORTS, START, TrajectoryPanel
 from .panels.waypoints import WaypointsPanel
 from .scene import BAD_RED, IK_BLUE, Scene
 from .state import State
 from .worker import Planner, Player
+
+BUSY_AFTER = 0.15  # s: a plan taking longer shows the busy bar
+READOUT_EVERY = 0.1  # s: the text readouts during playback (the cursor moves every frame)
 
 
 class Session:
@@ -45,6 +48,9 @@ class Session:
         self.state = State(arm)
         self.errors: list[str] = []  # every notification sent, newest last (tests read it)
         self.frames = 0  # playback frames drawn
+        self._readout_at = 0.0  # when the text readouts were last written (time.monotonic)
+        self._by_hand = False  # the arm shows a pose set by hand, not the trajectory's
+        self._planning = None  # the plan under way (see _show_busy)
         self._local = threading.local()  # see quiet
         self._closed = threading.Event()
         self.scene = Scene(
@@ -69,17 +75,24 @@ class Session:
         self.request_replan()
 
     def _build_gui(self) -> None:
+        """The controls in the main panel, docked left; the plots and limits in a panel docked
+        right: both stay on screen beside the 3D view."""
         gui = self.gui
+        gui.main_panel.dock_left()
         self.status = gui.add_markdown("Planning…")
+        self.busy = gui.add_progress_bar(100.0, animated=True, visible=False)
         tabs = gui.add_tab_group()
         self.trajectory = TrajectoryPanel(
             gui, self, tabs.add_tab("Trajectory", viser.Icon.CHART_LINE)
         )
         self.waypoints = WaypointsPanel(gui, self, tabs.add_tab("Waypoints", viser.Icon.MAP_PIN))
         self.arm_panel = ArmPanel(gui, self, tabs.add_tab("Arm", viser.Icon.ROBOT))
-        self.plots = PlotsPanel(gui, self, tabs.add_tab("Plots", viser.Icon.CHART_DOTS))
-        self.limits = LimitsPanel(gui, self, tabs.add_tab("Limits", viser.Icon.ALERT_TRIANGLE))
         self.compare = ComparePanel(gui, self, tabs.add_tab("Compare", viser.Icon.LAYOUT_COLUMNS))
+        self.plots = PlotsPanel(gui, self)
+        self.limits = self.plots.limits
+        gui.add_command(
+            "Play / pause", description="the trajectory's playback", hotkey="space"
+        ).on_trigger(lambda _: self.toggle_play())
 
     # ------------------------------------------------------------------ quiet writes
 
@@ -150,46 +163,124 @@ class Session:
 
         On failure the previous trajectory stays on screen and the user gets a notification.
         """
-        with self.lock:
-            arm = self.state.arm
-            settings = self.trajectory.settings(arm)
-            points = np.array(self.state.waypoints)
-            kind = self.state.kind
-            q_start = self.state.q.copy()
+        served = self.planner.requested  # a request after this one supersedes the compare
+        self._planning = token = object()
+        busy = threading.Timer(BUSY_AFTER, self._show_busy, (token,))
+        busy.daemon = True
+        busy.start()
         try:
+            with self.lock:
+                arm = self.state.arm
+                points, kind, q_start = self._plan_input()
+                try:
+                    settings = self.trajectory.settings(arm)
+                except WebvizError as exc:  # a value refused at the edge: its widget is reset
+                    busy.cancel()
+                    self._error("Refused", str(exc))
+                    self.request_replan()  # with the widget's good value again
+                    return None
             outcome = model.compute(arm, points, settings, q_start=q_start, kind=kind)
         except WebvizError as exc:
+            busy.cancel()
             self._error("Cannot plan", str(exc))
+            with self.lock:
+                self._show_stale(str(exc))
             return None
+        finally:
+            busy.cancel()
+            self._planning = None
         with self.lock:
             if self._closed.is_set() or arm is not self.state.arm:  # gone, or another robot
                 return None
             st = self.state
             st.outcome = outcome
+            st.stale = ""
             st.play_t = min(st.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
             methods = self.compare.methods()
+
+        def progress(k: int, n: int) -> None:
+            with self.lock:
+                if not self._closed.is_set() and arm is self.state.arm:
+                    self.compare.progress(k, n)
+
         rows = model.compare(
-            arm, points, settings, methods, q_start=q_start, known=outcome, kind=kind
+            arm,
+            points,
+            settings,
+            methods,
+            q_start=q_start,
+            known=outcome,
+            kind=kind,
+            stop=lambda: self._closed.is_set() or self.planner.requested > served,
+            progress=progress,
         )
         with self.lock:
             if self._closed.is_set() or arm is not self.state.arm:
                 return None
+            if rows is None:  # superseded: the next job plans the newer request's rows
+                self.compare.done()
+                return outcome
             self.state.compared = rows
             with self.target.atomic():
                 self.compare.show(rows)
                 self.scene.draw_compare(rows)
         return outcome
 
+    def _plan_input(self) -> tuple[np.ndarray, str, np.ndarray]:
+        """(waypoints, their kind, q_start) for the planner, from the state and the start
+        pose chosen: the Arm tab's pose, the ready pose, or the Arm tab's pose as the motion's
+        first point too."""
+        st = self.state
+        start = self.trajectory.start.value
+        q_start = model.start_pose(st.arm) if start == START[1] else st.q.copy()
+        points = np.array(st.waypoints, dtype=float)
+        if st.kind == "joint" and len(points) and start != START[2]:
+            q_start = points[0].copy()  # joint waypoints: the motion starts at the first one
+        if start == START[2]:
+            first = st.q if st.kind == "joint" else fk(st.arm, st.q)[:3, 3]
+            points = np.vstack(
+                [np.asarray(first, dtype=float)[None], points.reshape(len(points), -1)]
+            )
+        return points, st.kind, q_start
+
+    def _show_busy(self, token) -> None:
+        """A plan taking longer than BUSY_AFTER: say so (the page never waits for it)."""
+        with self.lock:
+            if self._closed.is_set() or self._planning is not token:  # (done meanwhile)
+                return
+            self.busy.visible = True
+
     def _show_outcome(self, outcome: model.Outcome, settings: model.Settings) -> None:
         with self.silently():
             with self.target.atomic():
+                self.busy.visible = False
                 self.status.content = model.summary_text(outcome)
                 self.trajectory.show(outcome, settings, self.state.play_t)
                 self.plots.show(outcome)
-                self.limits.show(outcome)
                 self.scene.draw_path(outcome.traj)
-                self._show_time(self.state.play_t)
+                if not self._by_hand:  # the arm posed by hand stays where it was put
+                    self._show_time(self.state.play_t, force=True)
+
+    def _show_stale(self, reason: str) -> None:
+        """No plan for what the controls say: the reason stays on screen (not only in a
+        notification), and the last good plan, if any, is greyed and named as such."""
+        st = self.state
+        st.stale = reason
+        with self.silently():
+            with self.target.atomic():
+                self.busy.visible = False
+                if st.outcome is None:
+                    self.status.content = f"⚠ **Not planned**: {reason}"
+                    return
+                traj = st.outcome.traj
+                self.status.content = (
+                    f"⚠ **Not planned**: {reason}  \nShown greyed: the last good plan "
+                    f"({traj.method}, {traj.space} space, {traj.duration:.3f} s)."
+                )
+                self.plots.show(st.outcome, stale=reason)
+                self.scene.draw_path(traj, stale=True)
+                self.compare.mark_stale(reason)
 
     # ------------------------------------------------------------------ waypoints
 
@@ -206,18 +297,32 @@ class Session:
             self.add_waypoint(p)
 
     def add_waypoint(self, p) -> None:
-        with self.lock:
-            self.state.add(p)
-            self._refresh_waypoints()
+        """A waypoint at tool position p (m); to a joint set, the IK nearest the last one."""
+        try:
+            with self.lock:
+                self.state.add(p)
+                self._refresh_waypoints()
+        except WebvizError as exc:
+            self._error("Waypoint not added", str(exc))
+            return
         self.request_replan()
 
     def on_waypoint_drag(self, i: int, position, phase: str) -> None:
+        """A waypoint's gizmo moves (the whole drag is one undo step); the release refreshes
+        the list and the flags, and snaps a joint waypoint that could not follow back."""
         with self.lock:
-            if not self.state.move(i, position):
-                return
+            try:
+                moved = self.state.drag(i, position, phase)
+            except WebvizError as exc:
+                self._error("Unreachable", str(exc))
+                moved = False
             if phase == "end":
-                self._refresh_waypoints()  # reachability flags and the list
-        self.request_replan()
+                self._refresh_waypoints()
+            elif moved and i == self.state.selected:
+                with self.silently():
+                    self.waypoints.show_entry(self.state.entry_fields(), self.state.entry_texts())
+        if moved or phase == "end":
+            self.request_replan()
 
     def edit_waypoints(self, action: str) -> None:
         with self.lock:
@@ -228,23 +333,66 @@ class Session:
     def select(self, value: str) -> None:
         with self.lock:
             self.state.select(value)
+            with self.silently():
+                self.waypoints.show_entry(self.state.entry_fields(), self.state.entry_texts())
+
+    def enter_waypoint(self) -> None:
+        """The entry's values become the selected waypoint; refused values leave it as it was
+        (and the entry shows it again)."""
+        with self.lock:
+            try:
+                changed = self.state.enter(self.waypoints.entry_texts())
+            except WebvizError as exc:
+                self._error("Waypoint not changed", str(exc))
+                changed = False
+            if changed:
+                self._refresh_waypoints()
+            else:
+                with self.silently():
+                    self.waypoints.show_entry(self.state.entry_fields(), self.state.entry_texts())
+        if changed:
+            self.request_replan()
+
+    def undo(self) -> None:
+        with self.lock:
+            if not self.state.undo():
+                return
+            self._refresh_waypoints()
+        self.request_replan()
+
+    def redo(self) -> None:
+        with self.lock:
+            if not self.state.redo():
+                return
+            self._refresh_waypoints()
+        self.request_replan()
 
     def _refresh_waypoints(self) -> None:
         st = self.state
-        flags = st.flags()
-        self.scene.set_waypoints(st.waypoints, flags)
+        notes = st.notes()
+        self.scene.set_waypoints(st.positions(), [not n for n in notes])
         with self.silently():
-            self.waypoints.show(st.waypoints, flags, st.selected)
+            self.waypoints.show(st.view(notes))
 
     def upload(self, name: str, content: bytes) -> None:
         try:
             with self.lock:
-                self.state.load(name, content)
+                what = self.state.load(name, content)
                 self._refresh_waypoints()
         except WebvizError as exc:
             self._error("Upload refused", str(exc))
             return
+        self._ok("Waypoints loaded", what)
         self.request_replan()
+
+    def _ok(self, title: str, body: str) -> None:
+        """A notification that something worked (green)."""
+        if self._closed.is_set():
+            return
+        try:
+            self.notify(title, body, color="green")
+        except Exception:  # a tab that just closed cannot be told
+            pass
 
     def save_waypoints(self) -> None:
         with self.lock:
@@ -252,13 +400,29 @@ class Session:
         self.download("waypoints.yml", data)
 
     def export(self) -> None:
+        """Download the trajectory in the format chosen: the bytes ``webviz plan --out`` (or
+        ``webviz replay``) writes for it."""
         with self.lock:
-            outcome = self.state.outcome
+            outcome, stale = self.state.outcome, self.state.stale
+            choice = self.trajectory.export_format.value
         if outcome is None:
             self._error("Nothing to export", "plan a trajectory first")
             return
-        self.download("trajectory.csv", csv_bytes(outcome.traj))
-        self.download("trajectory.json", sidecar_bytes(outcome.traj))
+        if stale:
+            self._error("Exporting the last good plan", f"not the current settings: {stale}")
+        traj = outcome.traj
+        names = EXPORTS[choice]
+        if names[0].endswith(".csv"):
+            self.download(names[0], csv_bytes(traj))
+            self.download(names[1], sidecar_bytes(traj))
+        elif names[0].endswith(".yaml"):
+            self.download(names[0], ros_yaml_bytes(traj))
+        elif names[0].endswith(".npz"):
+            self.download(names[0], npz_bytes(traj))
+        else:
+            from ..replay import replay_html
+
+            self.download(names[0], replay_html(traj).encode("utf-8"))
 
     # ------------------------------------------------------------------ playback
 
@@ -268,34 +432,58 @@ class Session:
             if st.outcome is None:
                 return
             st.playing = not st.playing
+            self._by_hand = False
             if st.playing and st.play_t >= st.outcome.traj.duration:
                 st.play_t = 0.0
             self.trajectory.playing(st.playing)
+            if not st.playing:
+                self._show_time(st.play_t, force=True)
+
+    def stop_playing(self) -> None:
+        """Playback stops (the arm is posed by hand): the button says Play again."""
+        st = self.state
+        if st.playing:
+            st.playing = False
+            self.trajectory.playing(False)
 
     def seek(self, t: float) -> None:
         with self.lock:
+            self._by_hand = False
             self.state.play_t = float(t)
-            self._show_time(self.state.play_t)
+            self._show_time(self.state.play_t, force=True)
 
-    def _show_time(self, t: float) -> None:
-        """Pose the arm at time t of the stored trajectory (nearest sample)."""
+    def _show_time(self, t: float, force: bool = False) -> None:
+        """Pose the arm at time t of the stored trajectory (nearest sample) and move the plots'
+        cursor there; the text readouts and the joint sliders follow at most every
+        READOUT_EVERY s during playback, and at once otherwise (``force``)."""
         st = self.state
         if st.outcome is None:
             return
         traj = st.outcome.traj
         i = st.sample_at(t)
-        k = model.axis_scales(traj)
+        st.shown = np.array(traj.q[i])
         self.scene.show_q(traj.q[i], marker=True)
+        self.plots.time(traj.t[i])
+        self.frames += 1
+        now = time.monotonic()
+        if not force and now - self._readout_at < READOUT_EVERY:
+            return
+        self._readout_at = now
+        k = model.axis_scales(traj)
         with self.target.atomic():
             fmt = "{:.1f}" if traj.space == "joint" else "{:.3f}"
             values = ", ".join(
-                f"{n} {fmt.format(v * s + 0.0)}" for n, v, s in zip(traj.axis_names, traj.pos[i], k)
+                f"{n} {fmt.format(round(v * s, 3) + 0.0)}"
+                for n, v, s in zip(traj.axis_names, traj.pos[i], k)
             )
             values += f" {model.units(traj.space, 'pos', traj.arm)}"
             text = f"t = {traj.t[i]:.3f} s of {traj.duration:.3f} s: {values}"
             self.trajectory.readout.content = text
             self.plots.readout.content = text
-        self.frames += 1
+            if force or not st.playing:
+                with self.silently():
+                    self.arm_panel.set_joints(st.shown)
+                    self.arm_panel.show_pose(st.arm, st.shown)
 
     def _tick(self, dt: float) -> bool:
         with self.lock:
@@ -307,7 +495,7 @@ class Session:
             if not st.advance(dt, float(self.trajectory.speed.value), self.trajectory.loop.value):
                 self.trajectory.playing(False)
             try:
-                self._show_time(st.play_t)
+                self._show_time(st.play_t, force=not st.playing)
                 with self.silently():
                     self.trajectory.time.value = min(st.play_t, self.trajectory.time.max)
             except Exception:  # the tab closed under us
@@ -358,24 +546,36 @@ class Session:
         self.request_replan()
 
     def _show_q(self) -> None:
+        self.state.shown = self.state.q.copy()
         self.scene.show_q(self.state.q)
         self.arm_panel.show_pose(self.state.arm, self.state.q)
 
+    def _posed(self, q) -> None:
+        """The arm posed by hand at q (sliders, jog, IK): playback stops, the sliders show q,
+        and a plan that starts from the Arm tab's pose is planned again."""
+        st = self.state
+        self.stop_playing()
+        self._by_hand = True
+        st.q = np.array(q, dtype=float)
+        self._show_q()
+        with self.silently():
+            self.arm_panel.set_joints(st.q)
+        if self.trajectory.start.value != START[1]:
+            self.request_replan()
+
     def on_joint_sliders(self) -> None:
         with self.lock:
-            self.state.playing = False
-            self.state.q = self.arm_panel.joint_values()
-            self._show_q()
+            q, refused = self.arm_panel.joint_values_checked()
+            if refused:
+                self._error("Out of range", refused)
+            self._posed(q)
 
     def jog(self, direction: str, step: float = 0.01) -> None:
-        """Move the tool 1 cm along a base axis by resolved rate; say when it stops short."""
+        """Move the tool 1 cm along a base axis by resolved rate, from the pose on screen; say
+        when it stops short."""
         with self.lock:
-            self.state.playing = False
-            q, moved = model.jog(self.state.arm, self.state.q, direction, step)
-            self.state.q = q
-            self._show_q()
-            with self.silently():
-                self.arm_panel.set_joints(q)
+            q, moved = model.jog(self.state.arm, self.state.shown, direction, step)
+            self._posed(q)
             if moved < 0.9 * step:
                 self.arm_panel.pose.content += (
                     f"  \nJog stopped short ({1000 * moved:.1f} mm of {1000 * step:.0f}): a "
@@ -383,12 +583,16 @@ class Session:
                 )
 
     def use_tool_position(self) -> None:
-        self.add_waypoint(fk(self.state.arm, self.state.q)[:3, 3])
+        """A waypoint where the arm is shown: its tool position, or its joints in a joint set."""
+        with self.lock:
+            self.state.add_configuration(self.state.shown)
+            self._refresh_waypoints()
+        self.request_replan()
 
     def on_ik_toggle(self) -> None:
         with self.lock:
             on = self.arm_panel.ik.value
-            self.scene.place_ik(fk(self.state.arm, self.state.q), on)
+            self.scene.place_ik(fk(self.state.arm, self.state.shown), on)
 
     def solve_ik(self) -> None:
         """Solve for the gizmo's pose; show the arm there, or say why not."""
@@ -397,7 +601,8 @@ class Session:
                 return
             arm, panel = self.state.arm, self.arm_panel
             T = self.scene.ik_target()
-            sols, kind = model.ik_solutions(arm, T, self.state.q, panel.numeric.value)
+            ref = self.state.shown
+            sols, kind = model.ik_solutions(arm, T, ref, panel.numeric.value)
             with self.silently():
                 keep = panel.show_solutions(sols)
             if len(sols) == 0:
@@ -410,12 +615,9 @@ class Session:
                 return
             self.scene.ik_ball.color = IK_BLUE
             if keep == "nearest":
-                d = np.abs((sols - self.state.q + np.pi) % (2 * np.pi) - np.pi).sum(axis=1)
+                d = np.abs((sols - ref + np.pi) % (2 * np.pi) - np.pi).sum(axis=1)
                 q = sols[int(np.argmin(d))]
             else:
                 q = sols[int(keep.split(":")[0]) - 1]
-            self.state.q = q
             panel.ik_note.content = f"{len(sols)} {kind} solution(s)"
-            self._show_q()
-            with self.silently():
-                panel.set_joints(q)
+            self._posed(q)

@@ -89,6 +89,21 @@ class ArmPanel:
     def joint_values(self) -> np.ndarray:
         return np.array([s.value for s in self.joints]) / self.scales
 
+    def joint_values_checked(self) -> tuple[np.ndarray, str]:
+        """The sliders' configuration, each value brought within its slider's range (a value
+        typed past it is set back to the nearest end); and what was refused ("" if nothing)."""
+        refused = []
+        with self.session.silently():
+            for s in self.joints:
+                v = float(s.value)
+                if not (s.min <= v <= s.max):  # (NaN too)
+                    near = s.min if not v > s.min else s.max
+                    refused.append(f"{s.label} = {v:g} is outside {s.min:g} .. {s.max:g}")
+                    s.value = near
+        return self.joint_values(), "; ".join(refused) + (
+            "; set to the nearest end" if refused else ""
+        )
+
     def set_joints(self, q) -> None:
         for s, v, k in zip(self.joints, q, self.scales):
             s.value = float(np.clip(round(v * k, 2), s.min, s.max))

@@ -7,8 +7,37 @@ import math
 
 import viser
 
+from ...errors import WebvizError
 from ...laws import LAWS, METHODS
 from .. import model
+
+EXPORTS = {  # the export choices -> their file names
+    "CSV + JSON sidecar": ("trajectory.csv", "trajectory.json"),
+    "ROS 2 JointTrajectory (.yaml)": ("trajectory.yaml",),
+    "NumPy (.npz)": ("trajectory.npz",),
+    "Replay, one HTML file": ("replay.html",),
+}
+START = ("the Arm tab's pose", "the ready pose", "move from the Arm tab's pose")
+LIMITS = (1e-6, 1e9)  # what plan() accepts, SI
+
+
+def shown(value: float) -> str:
+    """How a limit is written in its box: 6 significant digits (the value used stays the
+    exact one behind it until the box is edited: see TrajectoryPanel.limits)."""
+    return f"{value:.6g}"
+
+
+def parse_number(text: str, name: str, lo: float, hi: float) -> float:
+    """A number typed into a box (any Python float syntax: 2e2, 1e-3, 0.5), within [lo, hi];
+    else a WebvizError naming the box, the text and the range."""
+    text = str(text).strip()
+    try:
+        value = float(text.replace("\u2212", "-"))  # (the typographic minus too)
+    except ValueError:
+        raise WebvizError(f"{name} = {text!r} is not a number") from None
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise WebvizError(f"{name} = {text} must be within {lo:g} .. {hi:g}")
+    return value
 
 
 class TrajectoryPanel:
@@ -28,15 +57,22 @@ class TrajectoryPanel:
             )
             self.via = gui.add_dropdown("At waypoints", ("stop", "pass"), initial_value="stop")
             self.fastest = gui.add_checkbox("As fast as limits allow", True)
-            self.duration = gui.add_number(
-                "Duration (s)", 2.0, min=0.01, max=600.0, step=0.01, disabled=True
+            self.duration = gui.add_text(
+                "Duration (s)", "2", disabled=True, hint="seconds, 0.01 .. 600 (2e2 is 200)"
             )
             self.samples = gui.add_slider("Samples", 10, 5000, 10, 400)
-            self.vel = gui.add_number("", 1.0, min=1e-6)
-            self.acc = gui.add_number("", 1.0, min=1e-6)
-            self.jerk = gui.add_number("", 1.0, min=1e-6)
+            self.vel = gui.add_text("vmax", "1", hint="a number: 90, 1.5, 2e2")
+            self.acc = gui.add_text("amax", "1", hint="a number: 90, 1.5, 2e2")
+            self.jerk = gui.add_text("jmax", "1", hint="a number: 90, 1.5, 2e2")
+            self.start = gui.add_dropdown(
+                "Start pose",
+                START,
+                initial_value=START[0],
+                hint="the arm configuration plans start from (its IK branch, its tool's "
+                "orientation); 'move from' also makes the motion start there",
+            )
             self.auto_pitch = gui.add_checkbox("Tool pitch: automatic", True)
-            self.pitch = gui.add_slider("Tool pitch (deg)", -180.0, 180.0, 1.0, 0.0, disabled=True)
+            self.pitch = gui.add_slider("Tool pitch (deg)", -180.0, 180.0, 0.1, 0.0, disabled=True)
             self.via_note = gui.add_markdown("")
             self.options = self._option_widgets(gui)
             with gui.add_folder("Playback"):
@@ -45,9 +81,18 @@ class TrajectoryPanel:
                 self.speed = gui.add_slider("Speed", 0.1, 2.0, 0.1, 1.0)
                 self.loop = gui.add_checkbox("Loop", True)
                 self.readout = gui.add_markdown("")
-            self.export = gui.add_button("Download CSV + JSON", icon=viser.Icon.DOWNLOAD)
+            self.export_format = gui.add_dropdown(
+                "Export as",
+                tuple(EXPORTS),
+                initial_value=next(iter(EXPORTS)),
+                hint="the same files as webviz plan --out writes (and webviz replay)",
+            )
+            self.export = gui.add_button("Download", icon=viser.Icon.DOWNLOAD)
         self._shown = self.method.value  # the method whose option values the widgets hold
         self._values = {}  # (method, option) -> the value last used with that method
+        self._si = {}  # limit -> (the text shown, its SI value): shown values stay exact
+        self._pitch = None  # (the slider value shown, the exact pitch in rad) in use
+        self._duration = None  # the last good duration typed (s)
         self.set_limits("joint", lim, arm)
         self.set_arm(arm)
         self._show_options()
@@ -60,12 +105,13 @@ class TrajectoryPanel:
             self.jerk,
             self.duration,
             self.pitch,
+            self.start,
             *self.options.values(),
         ):
             w.on_update(lambda _: session.changed())
         self.space.on_update(lambda _: session.on_space())
         self.fastest.on_update(lambda _: self._toggle(self.duration, self.fastest))
-        self.auto_pitch.on_update(lambda _: self._toggle(self.pitch, self.auto_pitch))
+        self.auto_pitch.on_update(lambda _: self._auto_pitch())
         self.play.on_click(lambda _: session.toggle_play())
         self.time.on_update(lambda _: session.quiet or session.seek(self.time.value))
         self.export.on_click(lambda _: session.export())
@@ -112,21 +158,69 @@ class TrajectoryPanel:
         widget.disabled = auto.value
         self.session.changed()
 
+    def _auto_pitch(self) -> None:
+        """Unticking keeps the pitch in use (the last plan's, exactly), not 0."""
+        st = self.session.state
+        if not self.auto_pitch.value and st.outcome is not None:
+            pitch = st.outcome.traj.options.get("pitch")
+            if pitch is not None:
+                with self.session.silently():
+                    self.pitch.value = round(math.degrees(pitch), 1)
+                self._pitch = (self.pitch.value, float(pitch))
+        self._toggle(self.pitch, self.auto_pitch)
+
     def set_arm(self, arm) -> None:
         """The pitch controls belong to the seed family's arms only."""
         family = arm.family is not None
         self.auto_pitch.visible = family
         self.pitch.visible = family
 
+    def _limit_boxes(self):
+        return (self.vel, "vel"), (self.acc, "acc"), (self.jerk, "jerk")
+
     def set_limits(self, space: str, lim: dict, arm) -> None:
+        """Show the SI limits ``lim`` of ``space`` in display units (kept exact: see limits)."""
         k = model.display_scale(space)
-        for w, q in ((self.vel, "vel"), (self.acc, "acc"), (self.jerk, "jerk")):
+        for w, q in self._limit_boxes():
             w.label = f"{q[0]}max ({model.units(space, q, arm)})"
-            w.value = round(lim[q] * k, 6)
+            text = shown(lim[q] * k)
+            self._si[q] = (text, float(lim[q]))
+            w.value = text
 
     def limits(self, space: str) -> dict:
+        """The boxes' limits, SI. A box still showing what set_limits wrote gives back the
+        exact SI value (10 rad/s² stays 10, not 10.00000357 from degrees); a box holding
+        anything but a number within 1e-6 .. 1e9 is refused: WebvizError, and the box shows
+        its last good value again."""
         k = model.display_scale(space)
-        return {"vel": self.vel.value / k, "acc": self.acc.value / k, "jerk": self.jerk.value / k}
+        out = {}
+        for w, q in self._limit_boxes():
+            text, si = self._si.get(q, (None, None))
+            if str(w.value).strip() == text:
+                out[q] = si
+                continue
+            try:
+                value = parse_number(w.value, w.label, LIMITS[0] * k, LIMITS[1] * k)
+            except WebvizError:
+                if text is not None:
+                    with self.session.silently():
+                        w.value = text
+                raise
+            self._si[q] = (shown(value), value / k)
+            with self.session.silently():
+                w.value = shown(value)
+            out[q] = value / k
+        return out
+
+    def _checked(self, widget, name: str, lo: float, hi: float, fallback: float) -> float:
+        """A number widget's value, refused outside [lo, hi] (typed past its slider or box):
+        the widget is set back to ``fallback`` and a WebvizError says why."""
+        value = float(widget.value)
+        if math.isfinite(value) and lo <= value <= hi:
+            return value
+        with self.session.silently():
+            widget.value = fallback
+        raise WebvizError(f"{name} = {value:g} must be within {lo:g} .. {hi:g}")
 
     def settings(self, arm) -> model.Settings:
         """The panel (display units) as SI settings."""
@@ -134,19 +228,32 @@ class TrajectoryPanel:
         lim = self.limits(space)
         pitch = None
         if arm.family is not None and not self.auto_pitch.value:
-            pitch = math.radians(self.pitch.value)
+            deg = self._checked(self.pitch, "Tool pitch (deg)", -180.0, 180.0, 0.0)
+            exact = self._pitch
+            pitch = exact[1] if exact is not None and exact[0] == deg else math.radians(deg)
+        samples = self._checked(self.samples, "Samples", 10, 5000, 400)
+        duration = self._duration if self._duration is not None else 2.0
+        if not self.fastest.value:
+            try:
+                duration = parse_number(self.duration.value, "Duration (s)", 0.01, 600.0)
+            except WebvizError:
+                with self.session.silently():
+                    self.duration.value = shown(duration)
+                raise
+            self._duration = duration
         return model.Settings(
             method=self.method.value,
             space=space,
             via=self.via.value,
             fastest=self.fastest.value,
-            duration=float(self.duration.value),
-            samples=int(self.samples.value),
+            duration=duration,
+            samples=int(round(samples)),
             vel=float(lim["vel"]),
             acc=float(lim["acc"]),
             jerk=float(lim["jerk"]),
             pitch=pitch,
             options=tuple((name, w.value) for name, w in self.options.items()),
+            start=("arm", "ready", "from_arm")[START.index(self.start.value)],
         )
 
     def show(self, outcome, settings, play_t: float) -> None:
