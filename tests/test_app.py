@@ -159,7 +159,7 @@ def test_upload_the_seeds_file_flags_the_unreachable_waypoint(session):
     assert "✗ unreachable" in session.waypoints.list.content.splitlines()[-1]
     assert session.state.outcome is previous  # planning failed: the last good one stays
     title, body = session.rec.notes[-1]
-    assert title == "Cannot plan" and "waypoints[3]" in body and "out of reach" in body
+    assert title == "Cannot plan" and "waypoint 4 =" in body and "out of reach" in body
 
 
 @pytest.mark.parametrize(

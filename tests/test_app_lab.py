@@ -361,3 +361,14 @@ def test_joint_waypoints_start_at_their_own_joints(session):
     tool = fk(session.arm, W)[:, :3, 3]
     assert np.abs(traj.tool[0] - tool[0]).max() < 1e-9
     assert np.abs(traj.tool[-1] - tool[-1]).max() < 1e-9
+
+
+def test_errors_count_waypoints_from_one_like_the_list():
+    from webviz.errors import counted
+
+    assert counted("waypoints[3] = (0.05, -0.25, 0.45) m is out of reach") == (
+        "waypoint 4 = (0.05, -0.25, 0.45) m is out of reach"
+    )
+    assert counted("waypoints[1, 2] = nan") == "waypoint 2, value 3 = nan"
+    assert counted("waypoints[2] repeats waypoints[1]") == "waypoint 3 repeats waypoint 2"
+    assert counted("vmax[2] = -1.0 must be > 0") == "vmax[2] = -1.0 must be > 0"

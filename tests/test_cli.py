@@ -96,7 +96,7 @@ BAD = [
     (["--space", "cartesian"], "invalid choice: 'cartesian'"),
     (["--waypoints", "nan.yml"], "is nan, not a number"),
     (["--waypoints", "one.yml"], "need at least 2 waypoints"),
-    (["--waypoints", "dup.yml"], r"waypoints\[1\] repeats waypoints\[0\]"),
+    (["--waypoints", "dup.yml"], r"waypoint 2 repeats waypoint 1"),
     (["--samples", "1"], "samples = 1 must be >= 2"),
     (["--samples", "999999999"], "too many"),
     (["--duration", "0"], "duration = 0.0 must be > 0"),
@@ -105,7 +105,7 @@ BAD = [
     (["--amax", "0,1,1,1,1"], r"amax\[0\] = 0.0 must be > 0"),
     (["--jmax", "abc"], "not a number"),
     (["--method", "octic"], "unknown method 'octic'"),
-    (["--waypoints", "seed.yml"], r"waypoints\[3\] = \(0.05, -0.25, 0.45\) m is out of reach"),
+    (["--waypoints", "seed.yml"], r"waypoint 4 = \(0.05, -0.25, 0.45\) m is out of reach"),
     (["--method", "trapezoid", "--duration", "0.01"], "too short for trapezoid"),
     (["--out", "traj.txt"], r"traj.txt: unknown trajectory format '.txt'; use .csv"),
 ]

@@ -93,7 +93,7 @@ def test_waypoint_formats(name, text, kind, shape):
         ("w.yml", "points: [[0.1, 0.2]", "not valid YAML"),
         ("w.yml", "stuff: [[0, 0, 0], [1, 1, 1]]", "exactly one of 'points'"),
         ("w.yml", "points: [[0, 0, 0], [1, 1]]", "all of the same length"),
-        ("w.yml", "points: [[0, 0, .nan], [1, 1, 1]]", "waypoint 0 value 2 is nan"),
+        ("w.yml", "points: [[0, 0, .nan], [1, 1, 1]]", "waypoint 1 value 3 is nan"),
         ("w.yml", "points: [[0, 0, 0]]", "need at least 2 waypoints, found 1"),
         ("w.json", "{points: 1}", "not valid JSON"),
         ("w.csv", "0.1,0,0.3\n0.2,0,0.3\n", "the first row must be a header"),

@@ -160,7 +160,7 @@ def test_numbers_follow_one_rule():
     assert webviz.plan("quintic", T3, samples=200.0).samples == 200  # integral floats are fine
     with pytest.raises(
         webviz.InvalidInputError,
-        match=r"w.yml: waypoint 1 value 2 is True, "
+        match=r"w.yml: waypoint 2 value 3 is True, "
         "not a number",
     ):
         webviz.files.parse_waypoints("points: [[0.1, 0.1, 0.3], [0.2, 0.1, true]]", "w.yml")

@@ -9,7 +9,7 @@ import argparse
 import json
 import sys
 
-from .errors import WebvizError
+from .errors import WebvizError, counted
 
 
 class _Parser(argparse.ArgumentParser):
@@ -455,7 +455,7 @@ def main(argv: list[str] | None = None) -> int:
 
         return serve(args.host, args.port, arm)
     except WebvizError as exc:
-        print(f"webviz: error: {exc}", file=sys.stderr)
+        print(f"webviz: error: {counted(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 130

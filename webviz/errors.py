@@ -40,3 +40,18 @@ class LimitError(InfeasibleError):
 
 class SingularityError(InfeasibleError):
     """A motion that would need unbounded joint speed: it passes through a singularity."""
+
+
+def counted(message: str) -> str:
+    """A message for people who count waypoints from 1 (the app's list, a waypoint file's
+    rows): the API's index notation ``waypoints[3]`` becomes ``waypoint 4`` and
+    ``waypoints[3, 1]`` ``waypoint 4, value 2``."""
+    import re
+
+    def one(m: re.Match) -> str:
+        k = int(m.group(1)) + 1
+        return (
+            f"waypoint {k}" if m.group(2) is None else f"waypoint {k}, value {int(m.group(2)) + 1}"
+        )
+
+    return re.sub(r"waypoints\[(\d+)(?:,\s*(\d+))?\]", one, message)

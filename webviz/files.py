@@ -811,7 +811,7 @@ def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray,
     bad = first_non_number(rows)
     if bad is not None and len(bad[0]) == 2:  # YAML true is not 1.0, "0.2" is not 0.2
         (k, j), item = bad
-        raise InvalidInputError(f"{name}: waypoint {k} value {j} is {item!r}, not a number")
+        raise InvalidInputError(f"{name}: waypoint {k + 1} value {j + 1} is {item!r}, not a number")
     try:
         W = np.array(rows, dtype=float) if bad is None else None
     except (TypeError, ValueError):
@@ -831,7 +831,9 @@ def parse_waypoints(text: str | bytes, name: str, arm=None) -> tuple[np.ndarray,
     bad = ~np.isfinite(W)
     if bad.any():
         k, j = np.argwhere(bad)[0]
-        raise InvalidInputError(f"{name}: waypoint {k} value {j} is {W[k, j]}, not a number")
+        raise InvalidInputError(
+            f"{name}: waypoint {k + 1} value {j + 1} is {W[k, j]}, not a number"
+        )
     if kind == "joint" and columns is not None and arm is not None:
         W = W[:, _joint_order(columns, arm, name)]
     return W, kind
@@ -893,7 +895,7 @@ def _parse_mapping(text: str, name: str, suffix: str):
             )
         if rows and isinstance(rows[0], list) and len(rows[0]) != len(columns):
             raise InvalidInputError(
-                f"{name}: {len(columns)} joint_names, but waypoint 0 has {len(rows[0])} values"
+                f"{name}: {len(columns)} joint_names, but waypoint 1 has {len(rows[0])} values"
             )
     return rows, "position" if keys[0] == "points" else "joint", columns
 

@@ -18,7 +18,7 @@ import numpy as np
 import viser
 
 from ..arm import Arm, load_arm
-from ..errors import WebvizError
+from ..errors import WebvizError, counted
 from ..files import csv_bytes, npz_bytes, ros_yaml_bytes, sidecar_bytes
 from ..kinematics import fk
 from . import model
@@ -128,6 +128,7 @@ class Session:
         return self.planner.wait_idle(timeout)
 
     def _error(self, title: str, body: str) -> None:
+        body = counted(body)  # waypoints numbered from 1, as the list shows them
         self.errors.append(f"{title}: {body}")
         if self._closed.is_set():  # the tab is gone: nobody to tell
             return
@@ -184,7 +185,7 @@ class Session:
             busy.cancel()
             self._error("Cannot plan", str(exc))
             with self.lock:
-                self._show_stale(str(exc))
+                self._show_stale(counted(str(exc)))
             return None
         finally:
             busy.cancel()
