@@ -198,6 +198,17 @@ def test_seeking_updates_the_sliders_to_the_pose_shown(session):
     assert np.abs(session.arm_panel.joint_values() - traj.q[i]).max() < math.radians(0.006)
 
 
+def test_pausing_leaves_the_time_slider_at_the_time_shown(session):
+    import time
+
+    session.toggle_play()
+    time.sleep(0.4)
+    session.toggle_play()
+    shown = clock(session)
+    assert session.trajectory.time.value == pytest.approx(session.state.play_t)
+    assert abs(shown - session.state.play_t) < 0.05
+
+
 def test_moving_a_slider_stops_playback_and_the_button_says_play(session):
     session.toggle_play()
     assert session.state.playing and session.trajectory.play.label == "Pause"

@@ -31,6 +31,15 @@ class Scene:
         self.on_drag = on_drag
         sc = self.sc
         sc.set_up_direction("+z")
+        # No HDRI environment map and no shadows: in software WebGL (a machine without a GPU)
+        # the map's pre-filtering froze the page for seconds after load, and every pose of
+        # the arm re-rendered the shadows; a hemisphere light gives the ambient light instead.
+        sc.configure_environment_map(hdri=None)
+        sc.add_light_hemisphere(
+            "/ambient", sky_color=(255, 255, 255), ground_color=(120, 120, 130), intensity=2.0
+        )
+        sc.add_light_directional("/key", intensity=2.0, position=(1.0, -0.8, 1.5))
+        sc.configure_default_lights(True, cast_shadow=False)
         self.grid = None
         sc.add_frame("/robot", show_axes=False)
         self.urdf = None

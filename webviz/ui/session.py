@@ -32,7 +32,8 @@ from .state import State
 from .worker import Planner, Player
 
 BUSY_AFTER = 0.15  # s: a plan taking longer shows the busy bar
-READOUT_EVERY = 0.1  # s: the text readouts during playback (the cursor moves every frame)
+READOUT_EVERY = 0.2  # s: the text readouts during playback (the cursor moves every frame)
+SLIDER_EVERY = 0.25  # s: the time slider during playback (each move re-renders the panel)
 
 
 class Session:
@@ -49,6 +50,7 @@ class Session:
         self.errors: list[str] = []  # every notification sent, newest last (tests read it)
         self.frames = 0  # playback frames drawn
         self._readout_at = 0.0  # when the text readouts were last written (time.monotonic)
+        self._slider_at = 0.0  # when the time slider was last moved by playback
         self._by_hand = False  # the arm shows a pose set by hand, not the trajectory's
         self._planning = None  # the plan under way (see _show_busy)
         self._local = threading.local()  # see quiet
@@ -439,6 +441,8 @@ class Session:
             self.trajectory.playing(st.playing)
             if not st.playing:
                 self._show_time(st.play_t, force=True)
+                with self.silently():
+                    self.trajectory.time.value = min(st.play_t, self.trajectory.time.max)
 
     def stop_playing(self) -> None:
         """Playback stops (the arm is posed by hand): the button says Play again."""
@@ -497,8 +501,11 @@ class Session:
                 self.trajectory.playing(False)
             try:
                 self._show_time(st.play_t, force=not st.playing)
-                with self.silently():
-                    self.trajectory.time.value = min(st.play_t, self.trajectory.time.max)
+                now = time.monotonic()
+                if not st.playing or now - self._slider_at >= SLIDER_EVERY:
+                    self._slider_at = now
+                    with self.silently():
+                        self.trajectory.time.value = min(st.play_t, self.trajectory.time.max)
             except Exception:  # the tab closed under us
                 return False
         return True

@@ -7,7 +7,7 @@ from __future__ import annotations
 import threading
 import time
 
-FPS = 40.0  # playback frame rate (frames per second)
+FPS = 25.0  # playback frame rate (frames per second): the arm and the plots' cursor
 
 
 class Planner:
