@@ -16,7 +16,7 @@ from browserkit import Tab
 
 pytestmark = pytest.mark.browser
 
-OPERATIONS = int(os.environ.get("WEBVIZ_FUZZ_OPS", "300"))
+OPERATIONS = int(os.environ.get("WEBVIZ_FUZZ_OPS", "60"))  # WEBVIZ_FUZZ_OPS=300: the run
 TABS = 5
 TIMEOUT = 6.0  # s: an operation's reaction must reach the page by then
 
