@@ -383,3 +383,18 @@ def test_errors_count_waypoints_from_one_like_the_list():
     assert counted("waypoints[1, 2] = nan") == "waypoint 2, value 3 = nan"
     assert counted("waypoints[2] repeats waypoints[1]") == "waypoint 3 repeats waypoint 2"
     assert counted("vmax[2] = -1.0 must be > 0") == "vmax[2] = -1.0 must be > 0"
+
+
+def test_compared_rows_keep_no_plot_data_and_a_closed_tab_stops_its_threads(server, arm):
+    rec = Recorder()
+    s = Session(server, arm, notify=rec.notify, download=rec.download)
+    try:
+        assert s.wait_idle()
+        s.compare.boxes["trapezoid"].value = True
+        s.compare.boxes["quintic"].value = True  # the current method: its own outcome
+        assert s.wait_idle(20)
+        rows = {r.method: r.outcome for r in s.state.compared}
+        assert rows["trapezoid"].plots == {} and rows["quintic"] is s.state.outcome
+    finally:
+        s.close()
+    assert s.wait_closed(5.0)

@@ -61,6 +61,7 @@ class App:
             session = self.sessions.pop(client.client_id, None)
         if session is not None:
             session.close()
+            threading.Thread(target=_give_back, args=(session,), daemon=True).start()
 
     @property
     def url(self) -> str:
@@ -84,6 +85,20 @@ def start(host: str = "127.0.0.1", port: int = 8080, robot: Arm | str | Path | N
     gc.collect()
     gc.freeze()  # what start-up made lives on: collections no longer walk it (plan latency)
     return app
+
+
+def _give_back(session: Session) -> None:
+    """Once a closed tab's threads are gone, hand the memory its arrays used back to the
+    system (glibc keeps freed heap for reuse: a tab that planned 10^5 samples would otherwise
+    leave the server hundreds of MB larger)."""
+    session.wait_closed(5.0)
+    gc.collect()
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: nothing to trim
+        pass
 
 
 def _interrupt(signum, frame):

@@ -413,6 +413,11 @@ def summary_text(outcome: Outcome) -> str:
     )
 
 
+def lean(outcome: Outcome) -> Outcome:
+    """An outcome without its plot data (a compared method's: its plots are never shown)."""
+    return replace(outcome, plots={}, series={})
+
+
 @dataclass(frozen=True)
 class CompareRow:
     method: str
@@ -451,12 +456,14 @@ def compare(
             rows.append(
                 CompareRow(
                     method,
-                    compute(  # another method: its own options at their defaults
-                        arm,
-                        waypoints,
-                        replace(settings, method=method, options=()),
-                        q_start=q_start,
-                        kind=kind,
+                    lean(  # another method: its own options at their defaults
+                        compute(
+                            arm,
+                            waypoints,
+                            replace(settings, method=method, options=()),
+                            q_start=q_start,
+                            kind=kind,
+                        )
                     ),
                 )
             )

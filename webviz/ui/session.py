@@ -125,6 +125,13 @@ class Session:
             self._closed.set()
         self.planner.wake()
 
+    def wait_closed(self, timeout: float = 5.0) -> bool:
+        """After close(): block until the planner and player threads have stopped."""
+        end = time.monotonic() + timeout
+        for thread in (self.planner._thread, self.player._thread):
+            thread.join(max(0.0, end - time.monotonic()))
+        return not any(t.is_alive() for t in (self.planner._thread, self.player._thread))
+
     def wait_idle(self, timeout: float = 10.0) -> bool:
         """Block until every requested plan is done (tests and benchmarks)."""
         return self.planner.wait_idle(timeout)
