@@ -54,6 +54,29 @@ class Recorder:
         self.files[name] = data
 
 
+# -- app tests, headless: one viser server per module, a fresh session (one tab) per test
+
+
+@pytest.fixture(scope="module")
+def server():
+    viser = pytest.importorskip("viser")
+    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield s
+    s.stop()
+
+
+@pytest.fixture
+def session(server, arm):
+    from webviz.ui.session import Session
+
+    rec = Recorder()
+    s = Session(server, arm, notify=rec.notify, download=rec.download)
+    s.rec = rec
+    assert s.wait_idle(30)
+    yield s
+    s.close()
+
+
 # -- browser tests (tests/browserkit.py): one app server per module, one browser per module
 
 

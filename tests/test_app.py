@@ -10,32 +10,12 @@ import webviz
 from webviz.files import csv_bytes
 from webviz.kinematics import fk, tool_pose
 
-from conftest import Recorder
-
 viser = pytest.importorskip("viser")
-from webviz.ui.session import Session  # noqa: E402
 
 SEED = (
     "points: [[0.15, 0.15, 0.35],\n  [0.16, -0.05, 0.25],\n  [0.16, 0.05, 0.25],\n"
     "  [0.05, -0.25, 0.45],]"
 )
-
-
-@pytest.fixture(scope="module")
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
-
-
-@pytest.fixture
-def session(server, arm):
-    rec = Recorder()
-    s = Session(server, arm, notify=rec.notify, download=rec.download)
-    s.rec = rec
-    assert s.wait_idle()
-    yield s
-    s.close()
 
 
 def settle(session):

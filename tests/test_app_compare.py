@@ -12,10 +12,7 @@ import webviz
 from webviz.kinematics import fk
 from webviz.ui import model, profiles
 
-from conftest import Recorder
-
 viser = pytest.importorskip("viser")
-from webviz.ui.session import Session  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
 METHODS = ("quintic", "trapezoid", "optimal")
@@ -192,23 +189,6 @@ def test_compare_stops_between_methods_and_reports_progress(arm, monkeypatch):
 
 
 # -- the session ------------------------------------------------------------------------
-
-
-@pytest.fixture(scope="module")
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
-
-
-@pytest.fixture
-def session(server, arm):
-    rec = Recorder()
-    s = Session(server, arm, notify=rec.notify, download=rec.download)
-    s.rec = rec
-    assert s.wait_idle(30)
-    yield s
-    s.close()
 
 
 def settle(session):

@@ -28,13 +28,6 @@ class ColorRecorder(Recorder):
         self.colors = getattr(self, "colors", []) + [color]
 
 
-@pytest.fixture(scope="module")
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
-
-
 @pytest.fixture
 def session(server, arm):
     rec = ColorRecorder()

@@ -18,23 +18,6 @@ from webviz.ui.panels.trajectory import EXPORTS, START, parse_number  # noqa: E4
 from webviz.ui.session import Session  # noqa: E402
 
 
-@pytest.fixture(scope="module")
-def server():
-    s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield s
-    s.stop()
-
-
-@pytest.fixture
-def session(server, arm):
-    rec = Recorder()
-    s = Session(server, arm, notify=rec.notify, download=rec.download)
-    s.rec = rec
-    assert s.wait_idle()
-    yield s
-    s.close()
-
-
 def settle(session):
     assert session.wait_idle(20)
 
