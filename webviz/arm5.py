@@ -432,13 +432,16 @@ def ik_jets(arm, P: np.ndarray, pitch: float, roll: float, branches=(0, 1, 2, 3)
     cp, sp = math.cos(pitch), math.sin(pitch)
     px, py, pz = P[..., 0], P[..., 1], P[..., 2]
     rho2 = J.mul(px, px) + J.mul(py, py)
+    K = len(P) - 1
     with np.errstate(invalid="ignore", divide="ignore"):
         rho = J.sqrt(rho2)
         r = J.shifted(rho, -L * cp)  # the wrist's radial coordinate along the tool's azimuth
         s = J.shifted(pz, -(L * sp + l1))
         c = J.shifted(J.mul(r, r) + J.mul(s, s), -(l2 * l2 + l3 * l3)) / (2 * l2 * l3)
-        q3 = J.acos(c)
         sin3 = J.sqrt(J.shifted(-J.mul(c, c), 1.0))
+        # acos(c), from q3' = -c' / sin q3: J.acos's own sqrt(1 - c^2) is sin3's lower orders
+        # (a jet's order n depends on orders <= n only: the same numbers)
+        q3 = np.arccos(c) if K == 0 else J._integrate(-J.div(J.diff(c), sin3[:K]), np.arccos(c[0]))
         # the four angles in one go: azimuth psi, beta, gamma front, gamma back
         ys = np.stack([py, l3 * sin3, r, -r], axis=-1)
         xs = np.stack([px, J.shifted(l3 * c, l2), s, s], axis=-1)

@@ -14,6 +14,18 @@ from functools import cache, cached_property
 
 import numpy as np
 
+EVAL_BUDGET = 1 << 18  # floats per block of samples (2 MB): its temporaries, and a matrix
+# product small enough that OpenBLAS keeps it on one thread (m n k <= 4 x 65536); a threaded
+# one waits for the other core, which on a busy machine costs milliseconds at the 90th percentile
+RUN_LENGTH = 32  # sorted samples per piece (on average) from which evaluation goes piece by piece
+
+
+def eval_block(n1: int, D: int) -> int:
+    """Samples per block when evaluating coefficients (n1 per axis) of D axes: each block's
+    temporaries (its pieces' coefficient matrices, n1 x 4 D per sample) stay near
+    ``EVAL_BUDGET`` floats."""
+    return max(64, EVAL_BUDGET // (n1 * 4 * D))
+
 
 @cache
 def _factors(n: int, nu: int) -> np.ndarray:
@@ -52,27 +64,50 @@ class PiecewisePoly:
         M = _derivative_maps(n1) @ self.c[:, None]  # (m, 4, n1, D)
         return M.transpose(0, 2, 1, 3).reshape(m, n1, 4 * D)
 
-    def evaluate(self, t, orders=(0, 1, 2, 3)) -> list[np.ndarray]:
-        """[p^(nu)(t) for nu in orders], each (N, D). t outside [x0, xm] extends the end pieces."""
+    def evaluate(self, t, orders=(0, 1, 2, 3), *, block: int | None = None) -> list[np.ndarray]:
+        """[p^(nu)(t) for nu in orders], each (N, D). t outside [x0, xm] extends the end pieces.
+
+        Memory is O(N) whatever the number of pieces: the values are written into one
+        (N, 4 D) array ``block`` samples at a time (default ``eval_block``: each block's
+        temporaries near ``EVAL_BUDGET`` floats). Sorted times with runs of samples per piece
+        (always when there are at most 12 pieces) go piece by piece (one matrix product per
+        run), others gather each sample's coefficients; either way every sample's arithmetic
+        is the same in any block, so the result does not depend on ``block``."""
         t = np.asarray(t, dtype=float).reshape(-1)
         m, n1, D = self.c.shape
         M = self._eval_matrix
+        n = len(t)
+        step = max(1, int(block)) if block else eval_block(n1, D)
+        out = np.empty((n, 4 * D))
         if m == 1:
-            out = _powers(t - self.x[0], n1).T @ M[0]
+            x0 = self.x[0]
+            for a in range(0, n, step):
+                b = min(a + step, n)
+                _times_powers(t[a:b] - x0, M[0], out[a:b])
         else:
             idx = np.clip(np.searchsorted(self.x, t, side="right") - 1, 0, m - 1)
-            powers = _powers(t - self.x[idx], n1).T
-            if m <= 12 and len(t) > 1 and np.all(idx[1:] >= idx[:-1]):  # sorted: runs per piece
-                out = np.empty((len(t), 4 * D))
-                bounds = np.searchsorted(idx, np.arange(m + 1), side="left")
+            runs = (m <= 12 or n >= RUN_LENGTH * m) and n > 1 and np.all(idx[1:] >= idx[:-1])
+            if runs:  # sorted, with runs of samples on each piece
+                bounds = np.searchsorted(idx, np.arange(m + 1), side="left").tolist()
                 for i in range(m):
-                    a, b = bounds[i], bounds[i + 1]
-                    if b > a:
-                        out[a:b] = powers[a:b] @ M[i]
+                    xi = self.x[i]
+                    for a in range(bounds[i], bounds[i + 1], step):
+                        b = min(a + step, bounds[i + 1])
+                        _times_powers(t[a:b] - xi, M[i], out[a:b])
             else:
-                out = np.einsum("nk,nkd->nd", powers, M[idx])
-        out = out.reshape(len(t), 4, D)
-        return [out[:, nu] if nu < 4 else np.zeros((len(t), D)) for nu in orders]
+                for a in range(0, n, step):
+                    b = min(a + step, n)
+                    i = idx[a:b]
+                    tau = t[a:b] - self.x[i]
+                    G = M[i]  # (block, n1, 4 D): each sample's own coefficients
+                    acc = out[a:b]
+                    acc[:] = G[:, 0]
+                    power = np.ones_like(tau)
+                    for k in range(1, n1):
+                        power *= tau
+                        acc += power[:, None] * G[:, k]
+        out = out.reshape(n, 4, D)
+        return [out[:, nu] if nu < 4 else np.zeros((n, D)) for nu in orders]
 
     def __call__(self, t, nu: int = 0) -> np.ndarray:
         return self.evaluate(t, (nu,))[0]
@@ -85,9 +120,11 @@ class PiecewisePoly:
     def peaks(self, nu: int) -> tuple[np.ndarray, np.ndarray]:
         """Exact max |p^(nu)| over the whole domain, per axis, and the time where it occurs.
 
-        Candidates are both ends of every piece and the critical points inside. Root finding
-        runs only on pieces that could beat the best end value: a piece's Bernstein
-        coefficients bound the polynomial on it (convex hull property).
+        Candidates are both ends of every piece and the critical points inside. A piece's
+        Bernstein coefficients bound the polynomial on it (convex hull property): only the
+        (piece, axis) pairs whose bound beats the best end value by 1e-12 of it are looked at
+        further, first at 7 points inside (a better value to beat), then, those that still
+        could, by their critical points.
         """
         dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
         m, d1, D = dc.shape
@@ -102,34 +139,39 @@ class PiecewisePoly:
         crit = self.derivative_coefficients(nu + 1)
         if crit.shape[1] < 2:
             return peak, where
-        bound = np.abs(np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)).max(axis=1)
-        pieces = np.nonzero((bound > peak * (1 + 1e-12)).any(axis=1))[0]
-        if len(pieces) == 0:
+        bound = np.abs(_to_bernstein(unit)).max(axis=1)
+        p, a = np.nonzero(bound > peak * (1 + 1e-12))  # pairs that could beat the ends
+        if len(p) == 0:
             return peak, where
-        roots = _unit_roots(crit[pieces], h[pieces])  # (p, D, r) in [0, h], NaN padded
-        powers = np.nan_to_num(roots)[..., None] ** np.arange(d1)  # (p, D, r, d + 1)
-        values = np.abs(np.einsum("pdrk,pkd->pdr", powers, dc[pieces]))
+        inside = np.abs(unit[p, :, a] @ _probe_powers(d1)[:, 1:-1])  # (n, 7) values inside
+        j = inside.argmax(axis=1)
+        _better(peak, where, a, inside[np.arange(len(p)), j], self.x[p] + _PROBES[1 + j] * h[p])
+        need = np.nonzero(bound[p, a] > peak[a] * (1 + 1e-12))[0]
+        if len(need) == 0:
+            return peak, where
+        pn, an = p[need], a[need]
+        roots = _unit_roots(crit[pn, :, an][:, :, None], h[pn])[:, 0, :]  # (k, r) in [0, h]
+        powers = np.nan_to_num(roots)[..., None] ** np.arange(d1)  # (k, r, d + 1)
+        values = np.abs(np.einsum("krj,kj->kr", powers, dc[pn, :, an]))
         values = np.where(np.isnan(roots), -np.inf, values)
-        flat = values.transpose(1, 0, 2).reshape(D, -1)  # (D, p * r)
-        j = flat.argmax(axis=1)
-        inner = flat[cols, j]
-        better = inner > peak
-        pi, ri = np.unravel_index(j, (len(pieces), roots.shape[2]))
-        where = np.where(better, self.x[pieces[pi]] + roots[pi, cols, ri], where)
-        return np.where(better, inner, peak), where
+        r = values.argmax(axis=1)
+        rows = np.arange(len(pn))
+        _better(peak, where, an, values[rows, r], self.x[pn] + np.nan_to_num(roots[rows, r]))
+        return peak, where
 
     def taylor(self, t, piece, K: int) -> np.ndarray:
         """Normalised Taylor coefficients (K + 1, n, D) at times ``t`` (n,) of the polynomials of
         ``piece`` (n,): at a breakpoint, ``piece`` picks the left or the right limit."""
         t = np.asarray(t, dtype=float)
         piece = np.asarray(piece)
-        c = self.c[piece]  # (n, d + 1, D)
-        d1 = c.shape[1]
+        d1 = self.c.shape[1]
         P = _powers(t - self.x[piece], d1)  # (d1, n)
-        out = np.zeros((K + 1, len(t), c.shape[2]))
+        out = np.zeros((K + 1, len(t), self.c.shape[2]))
         for k in range(min(K, d1 - 1) + 1):
-            w = c[:, k:, :] * _binomials(d1 - 1, k)[None, :, None]  # C(j, k) c_j, j >= k
-            out[k] = np.einsum("njd,jn->nd", w, P[: d1 - k])
+            w = self.c[:, k:, :]  # C(j, k) c_j, j >= k, weighted per piece, then gathered
+            if k:
+                w = w * _binomials(d1 - 1, k)[None, :, None]
+            out[k] = np.einsum("njd,jn->nd", w[piece], P[: d1 - k])
         return out
 
     def extrema(self, nu: int = 0, which: str = "both"):
@@ -153,7 +195,7 @@ class PiecewisePoly:
             best = ends[i, cols]
             when = self.x[i] + np.where(s_end[i, cols] > s_start[i, cols], h[i], 0.0)
             if d1 > 2:
-                bern = sign * np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
+                bern = sign * _to_bernstein(unit)
                 tiny = 1e-12 * np.maximum(np.abs(best), 1e-300)
                 pieces = np.nonzero((bern.max(axis=1) > best + tiny).any(axis=1))[0]
                 if len(pieces):
@@ -192,7 +234,7 @@ class PiecewisePoly:
         d1 = dc.shape[1]
         h = np.diff(self.x)
         unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])
-        bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)
+        bern = _to_bernstein(unit)
         return bern.min(axis=1), bern.max(axis=1)
 
     def spans(self, nu: int, lo: np.ndarray, hi: np.ndarray, tol: np.ndarray) -> list[tuple]:
@@ -211,7 +253,7 @@ class PiecewisePoly:
                 continue
             g = sign * dc
             unit = g * (h[:, None, None] ** np.arange(d1)[None, :, None])
-            bern = np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit).max(axis=1)
+            bern = _to_bernstein(unit).max(axis=1)
             pieces, axes = np.nonzero((bern - sign * np.where(ok, bound, 0.0) > 0) & ok)
             if len(pieces):
                 parts.append((sign, bound, pieces, axes))
@@ -274,23 +316,36 @@ class PiecewisePoly:
         """max over axes of (exact max |p^(nu)|) / limit, but cheaper than ``peaks``.
 
         A piece's Bernstein coefficients bound the polynomial on it (convex hull property):
-        pieces whose bound is within the limit need no root finding. The result is exact
-        whenever it is above 1, and an upper bound never above 1 otherwise.
+        pieces whose bound is within the limit need no root finding, and of the others only
+        the axes over it; values at a few points of each give the largest ratio found so far,
+        and only those whose bound could beat it by more than 1e-12 of it get their critical
+        points (``peaks`` prunes the same way). Whenever the exact ratio is above 1 the result
+        is it, to rounding and that 1e-12; otherwise it is at most 1.
         """
         dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
         m, d1, D = dc.shape
         h = np.diff(self.x)
         unit = dc * (h[:, None, None] ** np.arange(d1)[None, :, None])  # on [0, 1]
-        bern = np.abs(np.einsum("ik,mid->mkd", _bernstein(d1 - 1), unit)).max(axis=1)
+        bern = np.abs(_to_bernstein(unit)).max(axis=1)
+        limit = np.broadcast_to(np.asarray(limit, dtype=float), (D,))
         ratio = bern / limit  # (m, D), >= the true ratio on each piece
         over = ratio > 1.0
         if not over.any():
             return float(ratio.max())
-        pieces = np.nonzero(over.any(axis=1))[0]
-        sub = PiecewisePoly(np.concatenate([[0.0], np.cumsum(h[pieces])]), self.c[pieces])
-        # pieces laid end to end: the peaks of the whole subset are the peaks of those pieces
-        peak, _ = sub.peaks(nu)
-        return float(max(np.max(peak / limit), ratio[~over].max(initial=0.0)))
+        p, a = np.nonzero(over)  # (piece, axis) pairs whose bound is over the limit
+        u, lim = unit[p, :, a], limit[a]  # (n, d + 1) on [0, 1]
+        found = np.abs(u @ _probe_powers(d1)).max(axis=1) / lim  # values at 9 points, ends too
+        best = found.max()
+        crit = self.derivative_coefficients(nu + 1)
+        inner = np.nonzero(ratio[p, a] > best * (1 + 1e-12))[0]
+        if crit.shape[1] >= 2 and len(inner):  # the critical points, where they can matter
+            pi, ai = p[inner], a[inner]
+            roots = _unit_roots(crit[pi, :, ai][:, :, None], h[pi])[:, 0, :]  # (k, r), NaN pad
+            powers = np.nan_to_num(roots)[..., None] ** np.arange(d1)  # (k, r, d + 1)
+            values = np.abs(np.einsum("krj,kj->kr", powers, dc[pi, :, ai]))
+            values = np.where(np.isnan(roots), -np.inf, values).max(axis=1, initial=-np.inf)
+            best = max(best, float((values / lim[inner]).max()))
+        return float(max(best, ratio[~over].max(initial=0.0)))
 
     def jumps(self, nu: int, *, rest_outside: bool = True, rtol: float = 1e-9) -> np.ndarray:
         """Times (with axis) where p^(nu) is discontinuous: interior breakpoints and, with
@@ -314,6 +369,12 @@ class PiecewisePoly:
         return rows[np.lexsort((rows[:, 1], rows[:, 0]))]
 
 
+def _to_bernstein(unit: np.ndarray) -> np.ndarray:
+    """Bernstein coefficients (m, d + 1, D) of polynomials on [0, 1] given by their power
+    coefficients ``unit`` (m, d + 1, D): one matrix product (their hull bounds each piece)."""
+    return np.matmul(_bernstein(unit.shape[1] - 1).T, unit)
+
+
 @cache
 def _bernstein(n: int) -> np.ndarray:
     """M (n + 1, n + 1): power coefficients a on [0, 1] -> Bernstein coefficients a @ M."""
@@ -322,6 +383,25 @@ def _bernstein(n: int) -> np.ndarray:
         for k in range(i, n + 1):
             M[i, k] = math.comb(k, i) / math.comb(n, i)
     return M
+
+
+_PROBES = np.linspace(0.0, 1.0, 9)  # where pieces are probed for a peak, ends included
+
+
+@cache
+def _probe_powers(n1: int) -> np.ndarray:
+    """(n1, 9): the powers 0 .. n1 - 1 of the 9 ``_PROBES`` of [0, 1]."""
+    return _PROBES[None, :] ** np.arange(n1)[:, None]
+
+
+def _better(peak, where, axis, value, time) -> None:
+    """Per axis, the largest of ``value`` (one per candidate, on ``axis``) replaces ``peak``
+    and its ``time`` replaces ``where`` if it is larger (in place)."""
+    for d in np.unique(axis).tolist():
+        sel = np.nonzero(axis == d)[0]
+        k = sel[np.argmax(value[sel])]
+        if value[k] > peak[d]:
+            peak[d], where[d] = value[k], time[k]
 
 
 @cache
@@ -349,6 +429,15 @@ def _powers(tau: np.ndarray, n1: int) -> np.ndarray:
     for k in range(2, n1):
         np.multiply(P[k - 1], tau, out=P[k])
     return P
+
+
+def _times_powers(tau: np.ndarray, M: np.ndarray, out: np.ndarray) -> None:
+    """out[:] = (tau**0 ... tau**(n1 - 1)) @ M for M (n1, C): each row's arithmetic the same in
+    a block of any length (BLAS multiplies a single row another way: it goes as two)."""
+    if len(tau) == 1:
+        out[:] = (_powers(np.repeat(tau, 2), len(M)).T @ M)[:1]
+    elif len(tau):
+        np.matmul(_powers(tau, len(M)).T, M, out=out)
 
 
 def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:

@@ -22,6 +22,8 @@ The choice looks at the law itself, never at the output samples.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,9 +32,9 @@ from . import jets
 from .arm5 import (
     JOINTS_AND_PLANE,
     PLANE_SIGNS,
+    _ik_slots,
     frame_height_bounds,
     frame_heights,
-    ik,
     ik_jets,
     tool_frame_heights,
     tool_pose,
@@ -48,6 +50,7 @@ from .excess import (
     range_violations,
 )
 from .kinematics import fk
+from .pose import POSE_TOL
 from .ppoly import PiecewisePoly
 from .verdict import RTOL, Check, Cover, Violation, law_violations
 
@@ -55,6 +58,7 @@ PITCH_STEP = math.radians(5.0)
 ON_AXIS = 1e-7  # m: the tool this close to the base axis leaves base_yaw undefined (and
 # rounding in x^2 + y^2 hides anything closer)
 MAX_CANDIDATES = 8  # (pitch, branch) pairs certified before settling for the best found
+SAMPLE_BLOCK = 1 << 13  # samples the joints are computed for at a time (memory O(block))
 
 
 # ----------------------------------------------------------------------------- IK at waypoints
@@ -86,19 +90,66 @@ def _unreachable_point(arm, k: int, p: np.ndarray) -> UnreachableError:
 
 def pitch_grid_ik(arm, points: np.ndarray, roll: float = 0.0):
     """(pitches (G,), IK solutions (G, K, 4, dof)) of tool positions (K, 3) at every pitch of
-    the grid (PITCH_STEP apart), NaN where a branch gives none."""
+    the grid (PITCH_STEP apart), NaN where a branch gives none. Read-only arrays, kept for
+    the last few waypoint sets (the app asks again for the same set at every replan)."""
+    points = np.asarray(points, dtype=float)
+    key = ("grid", arm, float(roll), points.shape, points.tobytes())
+    hit = _cached(key)
+    if hit is not None:
+        return hit
     grid = np.arange(-math.pi, math.pi, PITCH_STEP)
     P = np.broadcast_to(points[None], (len(grid),) + points.shape)
-    return grid, ik(arm, tool_pose(P, grid[:, None], roll))
+    S = _ik_of_targets(arm, tool_pose(P, grid[:, None], roll))
+    grid.setflags(write=False)
+    S.setflags(write=False)
+    return _remember(key, (grid, S))
+
+
+def _ik_of_targets(arm, T: np.ndarray) -> np.ndarray:
+    """``ik`` of poses (..., 4, 4) made by ``tool_pose`` (rigid by construction: not checked
+    again): (..., 4, dof), NaN where a slot gives no solution."""
+    q, _ = _ik_slots(arm, T.reshape(-1, 4, 4), POSE_TOL)
+    return q.reshape(T.shape[:-2] + q.shape[1:])
+
+
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+CACHE_SIZE = 64  # pitch grids and candidate orders kept (waypoint sets, a few per set)
+
+
+def _cached(key):
+    with _CACHE_LOCK:
+        hit = _CACHE.get(key)
+        if hit is not None:
+            _CACHE.move_to_end(key)
+        return hit
+
+
+def _remember(key, value):
+    with _CACHE_LOCK:
+        _CACHE[key] = value
+        while len(_CACHE) > CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return value
 
 
 def pitch_candidates(
     arm, points: np.ndarray, pitch: float | None, roll: float, prefer: float | None = None
 ) -> list:
     """Pitches to try for tool-position waypoints, best first (see the module docstring);
-    ``prefer`` goes first when it reaches every waypoint."""
+    ``prefer`` goes first when it reaches every waypoint. The same waypoints give the same
+    list (kept for the last few sets); an unreachable set raises every time."""
+    points = np.asarray(points, dtype=float)
+    key = ("order", arm, pitch, float(roll), prefer, points.shape, points.tobytes())
+    hit = _cached(key)
+    if hit is None:
+        hit = _remember(key, tuple(_pitch_candidates(arm, points, pitch, roll, prefer)))
+    return list(hit)
+
+
+def _pitch_candidates(arm, points, pitch, roll, prefer) -> list:
     if pitch is not None:
-        S = ik(arm, tool_pose(points, pitch, roll))
+        S = _ik_of_targets(arm, tool_pose(points, pitch, roll))
         ok = ~np.isnan(S[..., 0])
         if not ok.any(axis=1).all():
             k = int(np.argmin(ok.any(axis=1)))
@@ -124,7 +175,7 @@ def pitch_candidates(
     worst = score.min(axis=1)
     order = [float(grid[i]) for i in np.argsort(-worst, kind="stable") if good[i]]
     if prefer is not None:
-        S = ik(arm, tool_pose(points, prefer, roll))
+        S = _ik_of_targets(arm, tool_pose(points, prefer, roll))
         if (~np.isnan(S[..., 0])).any(axis=-1).all():
             order.insert(0, prefer)
     return order
@@ -135,7 +186,7 @@ def joint_waypoints(arm, points: np.ndarray, *, pitch, roll, q_ref) -> tuple[np.
     roll = 0.0 if roll is None else roll
     q_ref = np.zeros(arm.dof) if q_ref is None else q_ref
     pitch = pitch_candidates(arm, points, pitch, roll)[0]
-    S = ik(arm, tool_pose(points, pitch, roll))  # (K, 4, dof)
+    S = _ik_of_targets(arm, tool_pose(points, pitch, roll))  # (K, 4, dof)
     out = np.empty((len(points), arm.dof))
     prev = q_ref
     for k, sols in enumerate(S):
@@ -223,6 +274,8 @@ def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
 
 def _on_axis_check(arm, pp: PiecewisePoly) -> None:
     rho2 = _rho2(pp)
+    if rho2.piece_bounds(0)[0].min() > ON_AXIS**2:
+        return  # the hulls of the pieces already keep clear of the axis
     if len(pp.x) <= 65 and rho2.subdivided(8).piece_bounds(0)[0].min() > ON_AXIS**2:
         return  # the hulls (of eighths of each piece: tight) already keep clear of the axis
     low, when = rho2.extrema(0, which="min")
@@ -269,7 +322,8 @@ def _candidates(arm, pp, pitches, roll, q_ref, failure: list):
             if not failure:
                 failure.append((float(t[np.argmin(reach)]), pitch, "out of reach"))
             continue
-        angles = np.unwrap(q, axis=0)
+        # continuous angles: np.unwrap adds nothing when no step reaches pi (the usual case)
+        angles = np.unwrap(q, axis=0) if np.abs(np.diff(q, axis=0)).max() >= np.pi else q
         start = angles[:1]
         angles = angles + 2 * np.pi * np.round(
             ((start - lo) % (2 * np.pi) + lo - start) / (2 * np.pi)
@@ -417,8 +471,23 @@ class TaskJoints:
     def extra(self) -> dict:
         return {"pitch": self.path.pitch, "roll": self.path.roll, "branch": self.path.branch}
 
-    def sample(self, t: np.ndarray, k: float):
-        """Joints (q, qd, qdd, qddd) at times t of the law scaled k times slower."""
+    def sample(self, t: np.ndarray, k: float, block: int = SAMPLE_BLOCK):
+        """Joints (q, qd, qdd, qddd) at times t of the law scaled k times slower, ``block``
+        samples at a time (memory O(len(t)); each sample's arithmetic is the same in any
+        block)."""
+        step = max(1, int(block))
+        if len(t) <= step:
+            return self._sample(t, k)
+        n, dof = len(t), self.path.arm.dof
+        out = tuple(np.empty((n, dof)) for _ in range(4))
+        for a in range(0, n, step):
+            b = min(a + step, n)
+            part = self._sample(t[a:b], k)
+            for arr, values in zip(out, part):
+                arr[a:b] = values
+        return out
+
+    def _sample(self, t: np.ndarray, k: float):
         path = self.path
         pp = path.pp
         ts = t / k

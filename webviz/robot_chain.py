@@ -40,6 +40,7 @@ from .numeric_ik import ik_numeric
 from .verdict import Check, Cover, CoverError, Violation, law_violations
 
 MAX_HINT_MISS = 0.1  # rad / m: a node further than this from the backbone's guess is refused
+SAMPLE_BLOCK = 1 << 12  # samples the joints are solved for at a time (memory O(block))
 SINGULAR = 1e-6  # the smallest singular value of the path equations' Jacobian, relative
 
 
@@ -318,8 +319,18 @@ class TaskJoints:
         out += path_impulses(self.cover, self.robot, self.arm, k)
         return out
 
-    def sample(self, t: np.ndarray, k: float):
-        """Joints (q, qd, qdd, qddd) at times t of the path traversed k times slower."""
+    def sample(self, t: np.ndarray, k: float, block: int = SAMPLE_BLOCK):
+        """Joints (q, qd, qdd, qddd) at times t of the path traversed k times slower,
+        ``block`` samples at a time (memory O(len(t)))."""
+        n, dof = len(t), self.arm.dof
+        out = tuple(np.empty((n, dof)) for _ in range(4))
+        for a in range(0, n, max(1, block)):
+            b = min(a + max(1, block), n)
+            for arr, part in zip(out, self._sample(t[a:b], k)):
+                arr[a:b] = part
+        return out
+
+    def _sample(self, t: np.ndarray, k: float):
         pp = self.follower.target.pp
         ts = t / k
         piece = np.clip(np.searchsorted(pp.x, ts, side="right") - 1, 0, len(pp.x) - 2)

@@ -14,6 +14,7 @@ from .verdict import Verdict
 
 SPACES = ("joint", "task")
 TASK_AXES = ("x", "y", "z")
+TOOL_BLOCK = 1 << 14  # configurations per FK call for ``Trajectory.tool`` (memory O(block))
 
 
 def frozen(a) -> np.ndarray:
@@ -85,7 +86,10 @@ class Trajectory:
             raise ValueError("this trajectory has no arm to compute tool positions with")
         from .kinematics import fk
 
-        return frozen(fk(self.arm, self.q)[:, :3, 3])
+        out = np.empty((len(self.q), 3))  # the positions alone: not views of (N, 4, 4) poses
+        for a in range(0, len(self.q), TOOL_BLOCK):
+            out[a : a + TOOL_BLOCK] = fk(self.arm, self.q[a : a + TOOL_BLOCK])[:, :3, 3]
+        return frozen(out)
 
     def at(self, t, orders=(0, 1, 2, 3)) -> list[np.ndarray]:
         """The law at times ``t`` (clipped to [0, duration]): [pos, vel, acc, jerk] (M, D)."""

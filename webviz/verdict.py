@@ -274,11 +274,13 @@ class Cover:
         self.b = t[:, 2::2].ravel()
         self.piece = np.repeat(keep, n0)
         self.Fa, self.Fm, self.Fb = {}, {}, {}
-        for key, arr in F.items():
+        for key, arr in F.items():  # each its own array (``unwrap`` writes into them)
             arr = arr.reshape(arr.shape[0], m, 2 * n0 + 1, arr.shape[-1])
-            self.Fa[key] = arr[:, :, 0:-1:2].reshape(arr.shape[0], -1, arr.shape[-1])
-            self.Fm[key] = arr[:, :, 1::2].reshape(arr.shape[0], -1, arr.shape[-1])
-            self.Fb[key] = arr[:, :, 2::2].reshape(arr.shape[0], -1, arr.shape[-1])
+            for F_, part in ((self.Fa, arr[:, :, 0:-1:2]), (self.Fm, arr[:, :, 1::2])):
+                F_[key] = np.ascontiguousarray(part.reshape(arr.shape[0], -1, arr.shape[-1]))
+            self.Fb[key] = np.ascontiguousarray(
+                arr[:, :, 2::2].reshape(arr.shape[0], -1, arr.shape[-1])
+            )
         self.continuous: dict[str, np.ndarray] = {}  # key -> angle mask, once unwrapped
         self._cache: dict[str, dict] = {}  # check name -> each settled interval's model
         self.unresolved = np.zeros(len(self.a), dtype=bool)
@@ -558,8 +560,7 @@ class Cover:
         each step between neighbouring nodes is then the model's increment, to the nearest
         full turn.
         """
-        order = np.argsort(self.a, kind="stable")
-        self._reorder(order)
+        self._sort()
         Fa, Fm, Fb = self.Fa[key], self.Fm[key], self.Fb[key]
         r = (0.5 * (self.b - self.a))[:, None]
         g1, g2, g3 = Fm[1], Fm[2], Fm[3]
@@ -577,6 +578,11 @@ class Cover:
         cont = np.where(angle, cont, raw).reshape(n, 3, C)
         Fa[0], Fm[0], Fb[0] = cont[:, 0], cont[:, 1], cont[:, 2]
         self.continuous[key] = angle
+
+    def _sort(self) -> None:
+        """The intervals in time order (as made, until a split appends parts at the end)."""
+        if not np.all(self.a[1:] >= self.a[:-1]):
+            self._reorder(np.argsort(self.a, kind="stable"))
 
     def _reorder(self, order):
         self.a, self.m, self.b, self.piece = (
@@ -597,12 +603,15 @@ class Cover:
         mask = self.continuous.get(key)
         if mask is None or not mask.any():
             return raw
-        order = np.argsort(self.a, kind="stable")
-        a = self.a[order]
-        i = order[np.clip(np.searchsorted(a, t, side="right") - 1, 0, len(a) - 1)]
+        if np.all(self.a[1:] >= self.a[:-1]):  # sorted already (after ``results``)
+            i = np.clip(np.searchsorted(self.a, t, side="right") - 1, 0, len(self.a) - 1)
+        else:
+            order = np.argsort(self.a, kind="stable")
+            a = self.a[order]
+            i = order[np.clip(np.searchsorted(a, t, side="right") - 1, 0, len(a) - 1)]
         tau = (t - self.m[i])[:, None]
-        g = self.Fm[key][:, i]
-        pred = g[0] + g[1] * tau + g[2] * tau**2 + g[3] * tau**3 + g[4] * tau**4
+        g = self.Fm[key][:5, i]
+        pred = g[0] + tau * (g[1] + tau * (g[2] + tau * (g[3] + tau * g[4])))
         fixed = raw + 2 * math.pi * np.round((pred - raw) / (2 * math.pi))
         return np.where(mask, fixed, raw)
 
@@ -610,8 +619,7 @@ class Cover:
 
     def results(self, checks) -> list[Covered]:
         """Each check's models over the final intervals, sorted in time."""
-        order = np.argsort(self.a, kind="stable")
-        self._reorder(order)
+        self._sort()
         cached = [self._cache.get(c.name) for c in checks]
         if all(
             e is not None and e["valid"].shape[0] == self.size and e["valid"].all() for e in cached

@@ -3,8 +3,10 @@
 Each case is timed by repeated calls after a warm-up; the cases of a section are interleaved
 round by round so that machine noise hits them alike (``timing``). Results are plain dicts
 (``run``), which ``format_table`` renders for people and ``--json`` prints for machines.
-Sections: the planning back end on the seed's arm (``core``), real robots (``robots``), the
-app (``app``, the only one that imports the UI).
+Sections: the planning back end on the seed's arm (``core``), task against joint space
+(``space``), memory at a million samples (``memory``), real robots (``robots``), the app
+(``app``, the only one that imports the UI). Progress goes to stderr (which section, k of n);
+stdout is only the results.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import platform
 
 import numpy as np
 
+from . import timing
 from .app import bench_app
 from .core import (
     bench_jerk,
@@ -23,7 +26,9 @@ from .core import (
     bench_quality,
     bench_verdict,
 )
+from .memory import bench_memory
 from .robots import bench_robots
+from .space import bench_space
 from .timing import time_interleaved
 
 __all__ = ["SECTIONS", "chart_svg", "format_table", "machine", "run", "time_interleaved"]
@@ -35,6 +40,8 @@ SECTIONS = {
     "quality": bench_quality,
     "jerk": bench_jerk,
     "verdict": bench_verdict,
+    "space": bench_space,
+    "memory": bench_memory,
     "robots": bench_robots,
     "oracles": bench_oracles,
     "app": bench_app,
@@ -79,10 +86,23 @@ def machine() -> dict:
 
 def run(sections: list[str] | None = None, quick: bool = False, robots=None) -> dict:
     """Run the sections (default: all); ``robots``: the robots section's robots by name."""
+    import sys
+    import time
+
     names = list(SECTIONS) if not sections else sections
     out = {}
-    for name in names:
+    start = time.perf_counter()
+    for index, name in enumerate(names, start=1):
+        timing.section(name, index, len(names))
+        t0 = time.perf_counter()
         out[name] = SECTIONS[name](quick, robots) if name == "robots" else SECTIONS[name](quick)
+        print(
+            f"webviz bench: section {index} of {len(names)}: {name} done in "
+            f"{time.perf_counter() - t0:.0f} s ({time.perf_counter() - start:.0f} s in all)",
+            file=sys.stderr,
+            flush=True,
+        )
+    timing.section("", 0, 0)
     return {"machine": machine(), "quick": quick, "sections": out}
 
 
@@ -206,6 +226,44 @@ def format_table(result: dict) -> str:
                 lines.append(
                     f"    {r['method']:<9} {r['space']:<5}  {_ms(r['plan'])} ms  "
                     f"{_ms(r['sampled'])} ms  {r['ratio']:5.2f}x"
+                )
+        if "space" in data:
+            lines.append(
+                "  task against joint space, same run (medians, ms): joint plan, task plan, "
+                "IK of the samples, task / joint, task / (joint + IK)"
+            )
+            for r in data["space"]:
+                lines.append(
+                    f"    {r['motion']:<18} {r['method']:<12} {_ms(r['joint'])} {_ms(r['task'])} "
+                    f"{_ms(r['ik'])}  {r['task_over_joint']:5.2f}x  {r['ratio']:5.2f}x"
+                )
+        if "memory" in data:
+            lines.append(
+                "  at 1,000,000 samples: plan s, peak RSS growth MB, tracemalloc peak MB, "
+                "output MB (all outputs), peak / output"
+            )
+            for r in data["memory"]:
+                lines.append(
+                    f"    {r['method']:<9} {r['space']:<5} {r['waypoints']:>3} waypoints  "
+                    f"{r['seconds']:6.2f} s  RSS {r['rss_growth'] / 1e6:6.0f}  traced "
+                    f"{r['traced_peak'] / 1e6:6.0f}  output {r['output'] / 1e6:5.0f} "
+                    f"({r['all_outputs'] / 1e6:4.0f})  {r['traced_over_output']:4.2f}x traced, "
+                    f"{r['rss_over_output']:4.2f}x RSS"
+                )
+        if "compute" in data:
+            lines.append(
+                "  compute (edit -> new plots), ms: p50, p90, max; collections per call "
+                "(gen 0/1/2); calls with a full collection; same after gc.freeze(): p50, p90, max"
+            )
+            frozen = data.get("compute_frozen", {})
+            for name, st in data["compute"].items():
+                g = st["gc_per_call"]
+                fz = frozen.get(name)
+                after = f"  frozen {_ms(fz['p50'])} {_ms(fz['p90'])} {_ms(fz['max'])}" if fz else ""
+                lines.append(
+                    f"    {name}  {_ms(st['p50'])} {_ms(st['p90'])} {_ms(st['max'])}  gc "
+                    f"{g[0]:5.2f}/{g[1]:4.2f}/{g[2]:4.2f}  full in "
+                    f"{st['calls_with_full_collection']:3d}/{st['n']}{after}"
                 )
         if "comparison" in data:
             lines.append(

@@ -1,5 +1,14 @@
-"""The app's section: server-side replan latency, playback frame rate, page-ready time in a
-real browser. (The only section that imports the UI, and viser through it.)"""
+"""The app's section: "edit -> new plots computed" (``webviz.ui.model.compute``) per method,
+joint and task space, with the garbage collector's share; server-side replan latency,
+playback frame rate, page-ready time in a real browser. (The only section that imports the
+UI, and viser through it.)
+
+The compute latency runs in the process as the app has it (a viser server and a session alive),
+every (method, space) interleaved round by round, enough calls that the collector's full
+(generation 2) collections show in the tail: each call records which generations collected
+during it. Then the same again after ``gc.collect(); gc.freeze()`` (what the app does after
+start-up), and the time one full collection takes in this heap.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +18,8 @@ import numpy as np
 
 from ..arm import load_arm
 from .timing import time_interleaved
+
+APP_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25), (0.05, -0.2, 0.35))
 
 
 def bench_app(quick: bool = False) -> dict:
@@ -38,18 +49,12 @@ def _bench_app(quick: bool) -> dict:
             server, load_arm(), notify=lambda *a: notes.append(a[1]), download=lambda *a: None
         )
         session.wait_idle()
-        session.state.waypoints = [
-            np.array(p)
-            for p in (
-                (0.15, 0.15, 0.35),
-                (0.16, -0.05, 0.25),
-                (0.16, 0.05, 0.25),
-                (0.05, -0.2, 0.35),
-            )
-        ]
+        session.state.waypoints = [np.array(p) for p in APP_WAYPOINTS]
         session.trajectory.samples.value = 1000
         session.wait_idle()
-        cases = {}
+        latency = _compute_latency(session, quick)
+        cases = {f"compute {k}": v for k, v in latency["compute"].items()}
+        cases.update({f"compute {k} (gc frozen)": v for k, v in latency["compute_frozen"].items()})
         for method in METHODS:
             with session.silently():
                 session.trajectory.method.value = method
@@ -69,7 +74,8 @@ def _bench_app(quick: bool) -> dict:
         session.close()
     finally:
         server.stop()
-    out = {"cases": cases, "notes": notes, "playback_fps": fps}
+    out = {"cases": cases, "notes": notes + latency.pop("latency_notes"), "playback_fps": fps}
+    out.update(latency)
     out["notes"].append(f"playback: {fps:.1f} frames per second (target >= 30)")
     chromium = shutil.which("chromium")
     if chromium:
@@ -117,3 +123,93 @@ def _page_ready(chromium: str, loads: int) -> list[float]:
     finally:
         app.stop()
     return times
+
+
+def _compute_latency(session, quick: bool) -> dict:
+    """p50 / p90 / max of ``model.compute`` per (method, space) on the app's four waypoints,
+    the app's default settings otherwise; see the module docstring."""
+    import gc
+
+    from ..laws import LAWS, METHODS
+    from ..ui import model
+    from .timing import _stats, progress
+
+    arm = load_arm()
+    W = np.array(APP_WAYPOINTS)
+    settings = {}
+    for space in ("joint", "task"):
+        lim = model.default_limits(arm, space)
+        for method in METHODS:
+            via = "stop" if "stop" in LAWS[method].vias else LAWS[method].vias[0]
+            settings[(method, space)] = model.Settings(
+                method=method,
+                space=space,
+                via=via,
+                vel=lim["vel"],
+                acc=lim["acc"],
+                jerk=lim["jerk"],
+            )
+    counts = [0, 0, 0]
+
+    def count(phase, info):
+        if phase == "start":
+            counts[info["generation"]] += 1
+
+    def measure(rounds: int) -> dict:
+        for s in settings.values():  # warm-up
+            model.compute(arm, W, s)
+        seconds = {k: [] for k in settings}
+        collected = {k: [0, 0, 0] for k in settings}
+        with_full = {k: [] for k in settings}
+        gc.callbacks.append(count)
+        try:
+            for r in range(rounds):
+                if r % max(1, rounds // 4) == 0:
+                    progress(f"compute latency: round {r + 1} of {rounds}")
+                for key, s in settings.items():
+                    before = list(counts)
+                    t0 = time.perf_counter()
+                    model.compute(arm, W, s)
+                    seconds[key].append(time.perf_counter() - t0)
+                    for g in range(3):
+                        collected[key][g] += counts[g] - before[g]
+                    with_full[key].append(counts[2] > before[2])
+        finally:
+            gc.callbacks.remove(count)
+        out = {}
+        for (method, space), sec in seconds.items():
+            st = _stats(sec)
+            st["p50"] = st["median"]
+            st["max"] = st["worst"]
+            st["gc_per_call"] = [c / len(sec) for c in collected[(method, space)]]
+            full = [x for x, f in zip(sec, with_full[(method, space)]) if f]
+            st["calls_with_full_collection"] = len(full)
+            st["worst_with_full_collection"] = max(full) if full else None
+            out[f"{method:<12} {space:<5}"] = st
+        return out
+
+    rounds = 8 if quick else 40
+    progress(f"compute latency, {len(settings)} settings x {rounds} rounds")
+    gc.collect()
+    plain = measure(rounds)
+    t0 = time.perf_counter()
+    gc.collect()
+    full_collection = time.perf_counter() - t0
+    tracked = len(gc.get_objects())
+    gc.freeze()
+    try:
+        frozen = measure(max(4, rounds // 2))
+    finally:
+        gc.unfreeze()
+    notes = [
+        f"compute latency: the app's 4 waypoints, {model.Settings().samples} samples; "
+        f"goal p90 <= 50 ms; one full collection in this heap ({tracked} tracked objects) "
+        f"takes {full_collection * 1e3:.1f} ms"
+    ]
+    return {
+        "compute": plain,
+        "compute_frozen": frozen,
+        "full_collection_s": full_collection,
+        "tracked_objects": tracked,
+        "latency_notes": notes,
+    }

@@ -52,3 +52,24 @@ def ik_stats(arm, poses) -> dict:
     out["solve_rate"] = converged / len(poses)
     out["median_iterations"] = float(np.median(iterations))
     return out
+
+
+_SECTION = {"name": "", "index": 0, "count": 0}
+
+
+def section(name: str, index: int, count: int) -> None:
+    """Say on stderr which section runs (k of n); ``progress`` notes carry its name."""
+    import sys
+
+    _SECTION.update(name=name, index=index, count=count)
+    if name:
+        print(f"webviz bench: section {index} of {count}: {name}", file=sys.stderr, flush=True)
+
+
+def progress(message: str) -> None:
+    """A progress note on stderr, within the running section (stdout stays the results')."""
+    import sys
+
+    s = _SECTION
+    where = f"[{s['index']}/{s['count']} {s['name']}] " if s["name"] else ""
+    print(f"webviz bench: {where}{message}", file=sys.stderr, flush=True)

@@ -95,10 +95,13 @@ def _lines(d1, d2, ds, v, a):
     # a line with c = 0 bounds x alone: |e| x <= a
     with np.errstate(divide="ignore"):
         xq = np.where(~active & (np.abs(e) > 0), lim / np.abs(e), np.inf).min(axis=1)
-        num = up_a[:, None, :] - lo_a[:, :, None]  # pair (k lower, l upper): (N, 2D, 2D)
-        den = b[:, :, None] - b[:, None, :]
+        # a pair of lines: k's lower one meets l's upper one at x = (up_l - lo_k) / (b_k - b_l)
+        # where b_k > b_l; lo = -up, so each pair {k, l} is one (up_k + up_l) / |b_k - b_l|
+        k, l_ = np.triu_indices(c.shape[1], 1)
+        num = up_a[:, k] + up_a[:, l_]  # (N, pairs), inf where a line is inactive
+        den = np.abs(b[:, k] - b[:, l_])
         ok = (den > 0) & np.isfinite(num)
-        pair = np.where(ok, num / np.where(ok, den, 1.0), np.inf).min(axis=(1, 2))
+        pair = np.where(ok, num / np.where(ok, den, 1.0), np.inf).min(axis=1, initial=np.inf)
     xmax = np.minimum(np.minimum(xv[:-1], xq), pair)
     return xv, xmax, lo_a, b, up_a
 
@@ -148,99 +151,19 @@ def build(spec: LawInput) -> Built:
     ds = np.diff(s)
     N = len(ds)
     xv, xmax, lo_a, lo_b, up_a = _lines(d1, d2, ds, vmax, amax)  # both lines share the slope
-
-    # backward pass: the controllable interval [xlo, xhi] at each grid point (rest at the end):
-    # the x from which some admissible u lands inside the next interval
-    xlo, xhi = [0.0] * (N + 1), [0.0] * (N + 1)
     # the path leaves and reaches its ends with q' = 0, so the joints are at rest there at any
     # path speed: the end may be reached with the largest x that its acceleration allows
     with np.errstate(divide="ignore"):
-        xhi[N] = float(np.min(np.where(np.abs(d2[-1]) > 0, amax / np.abs(d2[-1]), np.inf)))
-    why = [-1] * (N + 1)  # the line whose braking bounds xhi (-1: the point's own bound)
+        end = float(np.min(np.where(np.abs(d2[-1]) > 0, amax / np.abs(d2[-1]), np.inf)))
     h2 = 2.0 * ds
-    active = np.isfinite(lo_a)
-    den = 1.0 + h2[:, None] * lo_b
-    rows = []  # per interval, its active lines: (k, den, 2 ds lo_a, 2 ds up_a, lo_a, up_a, b)
-    for i, (act, dn, la, ua, b) in enumerate(
-        zip(active.tolist(), den.tolist(), lo_a.tolist(), up_a.tolist(), lo_b.tolist())
-    ):
-        h = float(h2[i])
-        rows.append(
-            [
-                (k, dn[k], h * la[k], h * ua[k], la[k], ua[k], b[k])
-                for k in range(len(act))
-                if act[k]
-            ]
-        )
-    xm = xmax.tolist()
-    for i in range(N - 1, -1, -1):
-        top, bottom, arg = xm[i], 0.0, -1
-        nhi, nlo = xhi[i + 1], xlo[i + 1]
-        for k, dn, hla, hua, _, _, _ in rows[i]:
-            if dn > 0:  # x dn <= nhi - 2 ds lo_a (slowest next x <= xhi'), and >= for xlo'
-                bound = (nhi - hla) / dn
-                if bound < top:
-                    top, arg = bound, k
-                bound = (nlo - hua) / dn
-                if bound > bottom:
-                    bottom = bound
-            elif dn < 0:
-                bound = (nhi - hla) / dn
-                if bound > bottom:
-                    bottom = bound
-                bound = (nlo - hua) / dn
-                if bound < top:
-                    top = bound
-            elif nhi < hla or nlo > hua:
-                top = -1.0
-        if top < bottom:
-            raise InfeasibleError(
-                f"the path cannot be followed within the limits near "
-                f"s = {s[i]:.4g} of {knots[-1]:.4g}"
-            )
-        xlo[i], xhi[i], why[i] = bottom, top, arg
-    if xlo[0] > xhi[0]:
-        raise InfeasibleError("the path cannot start within the limits")
-
-    # forward pass: the largest admissible u that stays controllable
-    x = [0.0] * (N + 1)
-    active_axis = [0] * N
-    active_kind = [1] * N  # 0 vel, 1 acc
-    xi = x[0] = xhi[0]  # the fastest start (the joints are at rest whatever x is, see above)
-    h2l = h2.tolist()
-    for i in range(N):
-        h = h2l[i]
-        ui, arg = (xhi[i + 1] - xi) / h, -2  # -2: the controllable bound ahead
-        floor = (xlo[i + 1] - xi) / h
-        for k, _, _, _, la, ua, b in rows[i]:
-            up = ua + b * xi
-            if up < ui:
-                ui, arg = up, k
-            lo = la + b * xi
-            if lo > floor:
-                floor = lo
-        if ui < floor:  # rounding only: the interval is non-empty by construction
-            ui = floor
-        if arg >= 0:
-            active_axis[i] = arg
-        elif why[i + 1] >= 0:  # on the boundary ahead: braking for an axis's acceleration
-            active_axis[i] = why[i + 1]
-        else:  # the next point's own bound: its velocity limit (or an acceleration pair)
-            active_axis[i] = -1
-        xi = xi + h * ui
-        if xi > xhi[i + 1]:  # back onto the controllable set (rounding, see the docstring)
-            xi = xhi[i + 1]
-        if xi < 0.0:
-            xi = 0.0
-        x[i + 1] = xi
-    x = np.array(x)
+    xlo, xhi, why = _backward(s, knots, xmax, end, h2, lo_a, lo_b, up_a)
+    x, active_axis = _forward(xlo, xhi, why, h2, lo_a, lo_b, up_a)
     u = (x[1:] - x[:-1]) / (2.0 * ds)
     # name the constraints: line k is axis k % D; -1 is the velocity bound ahead
     D = q.shape[1]
-    active_axis = np.array(active_axis)
     speed_axis = np.argmax(np.abs(d1[1:]) / vmax, axis=1)  # the axis whose speed binds
     on_speed = active_axis < 0
-    active_kind = np.where(on_speed & (np.array(xhi[1:]) >= xv[1:] * (1 - 1e-9)), 0, 1)
+    active_kind = np.where(on_speed & (xhi[1:] >= xv[1:] * (1 - 1e-9)), 0, 1)
     active_axis = np.where(on_speed, speed_axis, active_axis % D)
     sd = np.sqrt(x)
     dt = 2.0 * ds / (sd[:-1] + sd[1:])
@@ -276,6 +199,184 @@ def build(spec: LawInput) -> Built:
     return pp, times, {"active": active, "grid": N, "slowdown": k}
 
 
+# ----------------------------------------------------------------------------- the two passes
+#
+# Both passes are sequential scalar recurrences over the grid, in plain Python floats. What makes
+# them cheap is done beforehand, for all intervals at once: of each interval's lines, only those
+# that can decide its step are kept (``_needed``), in their order, in flat lists of floats (no
+# per-interval tuples: thousands of small containers per plan would feed the garbage
+# collector). The recurrences themselves are the same operations on the same numbers as with
+# every line, so the result is the same to the last bit (tests/test_perf_regressions.py).
+
+
+def _needed(v0, v1, scale, cand, c0=None, c1=None, cscale=None):
+    """Which affine functions of one variable on an interval (N, L: values ``v0`` and ``v1`` at
+    its two ends, ``scale`` bounding their rounding) can be the smallest somewhere on it, among
+    ``cand``: those whose values are not beaten at both ends, by far more than any rounding
+    (1e-9 of the scales), by another candidate (the smallest at either end, or the competitor
+    ``c0``, ``c1``, ``cscale`` (N,) that is always there). Where a function is beaten that way
+    it is beaten everywhere on the interval (the difference of two affine functions is affine),
+    and so it can neither be the minimum nor tie with it, in floating point too."""
+    big = np.where(cand, v0, np.inf)
+    rows = np.arange(len(v0))
+    refs = [np.argmin(big, axis=1), np.argmin(np.where(cand, v1, np.inf), axis=1)]
+    beaten = np.zeros(v0.shape, dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for r in refs:
+            ok = cand[rows, r][:, None]
+            eps = 1e-9 * (scale + scale[rows, r][:, None])
+            beaten |= ok & (v0[rows, r][:, None] < v0 - eps) & (v1[rows, r][:, None] < v1 - eps)
+        if c0 is not None:
+            eps = 1e-9 * (scale + cscale[:, None])
+            beaten |= (c0[:, None] < v0 - eps) & (c1[:, None] < v1 - eps)
+    return cand & ~beaten
+
+
+def _flat(keep, *columns):
+    """The kept entries of (N, L) columns, row by row in order, as flat lists, and each row's
+    start in them (N + 1,)."""
+    counts = keep.sum(axis=1)
+    starts = np.concatenate([[0], np.cumsum(counts)]).tolist()
+    return starts, [c[keep].tolist() for c in columns]
+
+
+def _backward(s, knots, xm, end, h2, lo_a, lo_b, up_a):
+    """The controllable interval [xlo, xhi] at each grid point (rest at the end): the x from
+    which some admissible u lands inside the next interval. Also, per point, the line whose
+    braking bounds xhi there (-1: the point's own bound). Returns (xlo, xhi, why) arrays."""
+    N, L = lo_a.shape
+    active = np.isfinite(lo_a)
+    den = 1.0 + h2[:, None] * lo_b
+    hla, hua = h2[:, None] * lo_a, h2[:, None] * up_a
+    line = np.broadcast_to(np.arange(L), (N, L))
+    Y = np.append(xm[1:], end)  # no x beyond this at the next point: xhi' <= Y, xlo' <= xhi'
+    # an interval whose lines all have den > 0 (all but very coarse grids): its xhi is the
+    # smallest of (xhi' - 2 ds lo_a) / den, increasing in xhi', and its xlo the largest of
+    # (xlo' - 2 ds up_a) / den; any other goes line by line through every case
+    general = (active & (den <= 0.0)).any(axis=1) | ~np.isfinite(Y)
+    simple = active & ~general[:, None]
+    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+        Yc = np.where(general, 0.0, Y)[:, None]
+        top0 = np.where(simple, (0.0 - hla) / den, np.inf)
+        # a line already at or above the point's own bound at xhi' = 0 never lowers xhi
+        cand = simple & (top0 < xm[:, None])
+        top1 = (Yc - hla) / den
+        scale = (Yc + np.abs(hla)) / den
+        top = _needed(top0, top1, scale, cand)
+        bot0 = np.where(simple, (0.0 - hua) / den, -np.inf)
+        bot1 = (Yc - hua) / den
+        cand = simple & (bot1 > 0.0)  # never above 0 for any xlo' <= Y: never raises xlo
+        bot = _needed(-bot0, -bot1, (Yc + np.abs(hua)) / den, cand)
+        at_zero = np.maximum(np.where(bot, bot0, 0.0).max(axis=1), 0.0)  # xlo for xlo' = 0
+    ts, (t_k, t_hla, t_den) = _flat(top, line, hla, den)
+    bs, (b_hua, b_den) = _flat(bot, hua, den)
+    gs, (g_k, g_den, g_hla, g_hua) = _flat(active & general[:, None], line, den, hla, hua)
+    xm, at_zero, general = xm.tolist(), at_zero.tolist(), general.tolist()
+    xlo, xhi, why = [0.0] * (N + 1), [0.0] * (N + 1), [-1] * (N + 1)
+    xhi[N] = end
+    for i in range(N - 1, -1, -1):
+        top, bottom, arg = xm[i], 0.0, -1
+        nhi, nlo = xhi[i + 1], xlo[i + 1]
+        if general[i]:
+            for j in range(gs[i], gs[i + 1]):
+                dn, hl, hu = g_den[j], g_hla[j], g_hua[j]
+                if dn > 0:  # x dn <= nhi - 2 ds lo_a (slowest next x <= xhi'), and >= for xlo'
+                    bound = (nhi - hl) / dn
+                    if bound < top:
+                        top, arg = bound, g_k[j]
+                    bound = (nlo - hu) / dn
+                    if bound > bottom:
+                        bottom = bound
+                elif dn < 0:
+                    bound = (nhi - hl) / dn
+                    if bound > bottom:
+                        bottom = bound
+                    bound = (nlo - hu) / dn
+                    if bound < top:
+                        top = bound
+                elif nhi < hl or nlo > hu:
+                    top = -1.0
+        else:
+            for j in range(ts[i], ts[i + 1]):
+                bound = (nhi - t_hla[j]) / t_den[j]
+                if bound < top:
+                    top, arg = bound, t_k[j]
+            if nlo == 0.0:
+                bottom = at_zero[i]
+            else:
+                for j in range(bs[i], bs[i + 1]):
+                    bound = (nlo - b_hua[j]) / b_den[j]
+                    if bound > bottom:
+                        bottom = bound
+        if top < bottom:
+            raise InfeasibleError(
+                f"the path cannot be followed within the limits near "
+                f"s = {s[i]:.4g} of {knots[-1]:.4g}"
+            )
+        xlo[i], xhi[i], why[i] = bottom, top, arg
+    if xlo[0] > xhi[0]:
+        raise InfeasibleError("the path cannot start within the limits")
+    return np.array(xlo), np.array(xhi), np.array(why)
+
+
+def _forward(xlo, xhi, why, h2, lo_a, lo_b, up_a):
+    """The greedy forward pass: at each step the largest admissible u that stays controllable.
+    Returns x (N + 1,) and per interval the line that bounds u (its index; -1: the next
+    point's own bound, the velocity limit or an acceleration pair)."""
+    N, L = lo_a.shape
+    active = np.isfinite(lo_a)
+    line = np.broadcast_to(np.arange(L), (N, L))
+    X = xhi[:-1][:, None]  # x_i lies in [0, xhi_i] (the pass keeps it there)
+    h = h2[:, None]
+    with np.errstate(invalid="ignore", over="ignore"):
+        up0 = np.where(active, up_a, np.inf)
+        up1 = up0 + lo_b * X
+        scale = np.abs(up0) + np.abs(lo_b) * X
+        # the competitor: the controllable bound ahead, (xhi' - x) / 2 ds
+        c0, c1, cs = xhi[1:] / h2, (xhi[1:] - X[:, 0]) / h2, (xhi[1:] + X[:, 0]) / h2
+        up = _needed(up0, up1, scale, active, c0, c1, cs)
+        lo0 = np.where(active, lo_a, -np.inf)
+        lo1 = lo0 + lo_b * X
+        scale = np.abs(lo0) + np.abs(lo_b) * X
+        f0, f1, fs = xlo[1:] / h2, (xlo[1:] - X[:, 0]) / h2, (xlo[1:] + X[:, 0]) / h2
+        lo = _needed(-lo0, -lo1, scale, active, -f0, -f1, fs)
+    del h
+    us, (u_k, u_a, u_b) = _flat(up, line, up_a, lo_b)
+    fs_, (f_a, f_b) = _flat(lo, lo_a, lo_b)
+    h2l, xhi_l, xlo_l, why_l = h2.tolist(), xhi.tolist(), xlo.tolist(), why.tolist()
+    x = [0.0] * (N + 1)
+    axis = [0] * N
+    xi = x[0] = xhi_l[0]  # the fastest start (the joints are at rest whatever x is, see above)
+    for i in range(N):
+        h = h2l[i]
+        nhi = xhi_l[i + 1]
+        ui, arg = (nhi - xi) / h, -2  # -2: the controllable bound ahead
+        floor = (xlo_l[i + 1] - xi) / h
+        for j in range(us[i], us[i + 1]):
+            bound = u_a[j] + u_b[j] * xi
+            if bound < ui:
+                ui, arg = bound, u_k[j]
+        for j in range(fs_[i], fs_[i + 1]):
+            bound = f_a[j] + f_b[j] * xi
+            if bound > floor:
+                floor = bound
+        if ui < floor:  # rounding only: the interval is non-empty by construction
+            ui = floor
+        if arg >= 0:
+            axis[i] = arg
+        elif why_l[i + 1] >= 0:  # on the boundary ahead: braking for an axis's acceleration
+            axis[i] = why_l[i + 1]
+        else:  # the next point's own bound: its velocity limit (or an acceleration pair)
+            axis[i] = -1
+        xi = xi + h * ui
+        if xi > nhi:  # back onto the controllable set (rounding, see the module docstring)
+            xi = nhi
+        if xi < 0.0:
+            xi = 0.0
+        x[i + 1] = xi
+    return np.array(x), np.array(axis)
+
+
 def _usage(pp: PiecewisePoly, kind: np.ndarray, axis: np.ndarray, vmax, amax) -> np.ndarray:
     """Per grid interval, the share of its named constraint's limit in use (at its ends)."""
     h = np.diff(pp.x)
@@ -295,22 +396,15 @@ QUANTITY = ("vel", "acc", "jerk")  # kind 0, 1, 2
 def _intervals(t, kind, axis, used):
     """Merge consecutive grid intervals (t[i], t[i + 1]) with the same constraint in use,
     (kind, axis), into (t0, t1, quantity, axis); intervals not ``used`` are dropped."""
-    out = []
-    start = None
-    for i in range(len(kind) + 1):
-        same = (
-            start is not None
-            and i < len(kind)
-            and used[i]
-            and kind[i] == kind[start]
-            and axis[i] == axis[start]
-        )
-        if start is not None and not same:
-            out.append((float(t[start]), float(t[i]), QUANTITY[kind[start]], int(axis[start])))
-            start = None
-        if start is None and i < len(kind) and used[i]:
-            start = i
-    return tuple(out)
+    key = np.where(used, kind * (int(axis.max(initial=0)) + 1) + axis, -1)
+    cut = np.flatnonzero(np.diff(key)) + 1  # where a run of one key ends and the next starts
+    starts = np.concatenate([[0], cut]).tolist()
+    ends = np.concatenate([cut, [len(key)]]).tolist()
+    return tuple(
+        (float(t[i]), float(t[j]), QUANTITY[kind[i]], int(axis[i]))
+        for i, j in zip(starts, ends)
+        if used[i]
+    )
 
 
 LAW = Law(
