@@ -151,7 +151,7 @@ def test_five_people_300_operations_while_playing(browser, app):
             f"p90 {took[int(0.9 * len(took))]:.2f} s, max {took[-1]:.2f} s; "
             f"{len(failures)} without a reaction in {TIMEOUT:.0f} s"
         )
-        assert failures == []
+        assert failures == [], failures
         for t in tabs:
             assert t.console == [] and t.external == []
         states = [t.session.state for t in tabs]
