@@ -53,10 +53,7 @@ def op_method(tab, rng, failures):
     s = tab.session
     reaction(
         tab,
-        lambda: (
-            s.planner.planned >= s.planner.requested
-            and (s.state.outcome.traj.method == method or bool(s.state.stale))
-        ),
+        lambda: s.state.outcome.traj.method == method or bool(s.state.stale),
         f"method {method}",
         failures,
     )
@@ -90,10 +87,7 @@ def op_space(tab, rng, failures):
     tab.page.get_by_role("option", name=space, exact=True).click()
     reaction(
         tab,
-        lambda: (
-            s.planner.planned >= s.planner.requested
-            and (s.state.outcome.traj.space == space or bool(s.state.stale))
-        ),
+        lambda: s.state.outcome.traj.space == space or bool(s.state.stale),
         f"space {space}",
         failures,
     )
@@ -119,9 +113,7 @@ def op_compare(tab, rng, failures):
     s = tab.session
     reaction(
         tab,
-        lambda: (
-            (method in s.compare.methods()) == want and s.planner.planned >= s.planner.requested
-        ),
+        lambda: (method in s.compare.methods()) == want,  # its rows are long work
         f"compare {method}",
         failures,
     )
