@@ -4,20 +4,19 @@ cursor follows viser's player: play, pause and scrub."""
 
 import base64
 import json
-import os
 import re
-import shutil
 import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import webviz
 from webviz.replay import embedded_data, load_trajectory, replay_html, write_replay
+
+from browserkit import ARGS, CHROMIUM, require_browser
 
 TASK = [[0.15, 0.15, 0.35], [0.16, -0.05, 0.25], [0.16, 0.05, 0.25]]
 QA = np.radians([44.99, -0.9, 38.32, -41.09, 0.44])
@@ -212,15 +211,6 @@ def test_bad_input_is_one_line_status_2_and_writes_nothing(planned, argv, messag
 
 # ----------------------------------------------------------------------------- in a browser
 
-CHROMIUM = next(
-    (
-        p
-        for p in (shutil.which("chromium"), shutil.which("chromium-browser"), "/usr/bin/chromium")
-        if p and Path(p).exists()
-    ),
-    None,
-)
-ARGS = ["--no-sandbox", "--disable-gpu", "--headless=new", "--enable-unsafe-swiftshader"]
 STATE = """() => {  // the plots' cursor and viser's player, read in one go
   const r = window.__webvizReplay;
   const s = document.querySelector('.mantine-Slider-root [role="slider"]');
@@ -239,17 +229,9 @@ CURSOR_COLUMN = """() => {  // the velocity plot's cursor: its x (CSS px) from t
 }"""
 
 
-def _require_browser():
-    if CHROMIUM is None:
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail("CI=true but no chromium binary: .ci/run installs Debian's chromium")
-        pytest.skip("no chromium found (apt-get install chromium); browser tests skipped")
-    return pytest.importorskip("playwright.sync_api")
-
-
 @pytest.mark.browser
 def test_the_replay_plays_offline_and_the_cursor_follows_the_player(tmp_path):
-    pw = _require_browser()
+    pw = require_browser()
     duration = 20.0  # long enough that the player does not loop while the test watches
     traj = webviz.plan("quintic", TASK, space="task", duration=duration, samples=400)
     path, _ = write_replay(traj, tmp_path / "replay.html")

@@ -906,7 +906,7 @@ def _parse_csv(text: str, name: str):
     if not reader:
         raise InvalidInputError(f"{name} is empty")
     header = [h.strip() for h in reader[0]]
-    if all(_is_number(h) for h in header):
+    if all(is_number(h) for h in header):
         raise InvalidInputError(f"{name}: the first row must be a header (x,y,z or joint names)")
     kind = "position" if [h.lower() for h in header] == ["x", "y", "z"] else "joint"
     columns = header if kind == "joint" else None
@@ -939,7 +939,8 @@ def waypoints_text(W, kind: str, joint_names=None) -> str:
     return f"# webviz waypoints ({unit})\n{names}{key}: [\n  {rows}]\n"
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether a CSV cell reads as a number (a header row holds none)."""
     try:
         float(text)
     except ValueError:

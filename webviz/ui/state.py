@@ -22,7 +22,7 @@ import numpy as np
 
 from ..arm import Arm
 from ..errors import WebvizError
-from ..files import parse_waypoints, waypoints_text
+from ..files import is_number, parse_waypoints, waypoints_text
 from ..kinematics import fk, ik, ik_numeric, tool_pose, tool_target
 from ..robot_arm5 import pitch_grid_ik
 from . import model
@@ -96,19 +96,11 @@ def _header_problem(name: str, content: bytes, arm: Arm) -> str | None:
         f"x,y,z (tool positions, m) or the joint names of {arm.name} in any order: "
         f"{','.join(arm.joint_names)} (joint values, rad; m for prismatic joints)"
     )
-    if all(_is_number(h) for h in header):
+    if all(is_number(h) for h in header):
         return f"{name}: the first row must be a header: {accepted}"
     if [h.lower() for h in header] == ["x", "y", "z"] or set(header) <= set(arm.joint_names):
         return None
     return f"{name}: the header {','.join(header)!r} is not one webviz reads; use {accepted}"
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 class State:
