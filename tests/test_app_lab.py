@@ -381,3 +381,12 @@ def test_compared_rows_keep_no_plot_data_and_a_closed_tab_stops_its_threads(serv
     finally:
         s.close()
     assert s.wait_closed(5.0)
+
+
+def test_the_y_axes_widen_for_long_tick_labels(session):
+    session.trajectory.fastest.value = False
+    session.trajectory.duration.value = "0.01"  # accelerations of tens of millions of deg/s²
+    settle(session)
+    jerk = session.plots.plots["jerk"]
+    assert jerk.axes[1]["size"] > session.plots.plots["pos"].axes[1]["size"]
+    assert jerk.axes[1]["size"] >= 22 + 7 * len("-20,000,000,000")

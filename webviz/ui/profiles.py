@@ -87,10 +87,10 @@ def titles(choice: str) -> dict[str, str]:
     return {"vel": f"velocity: {choice}", "acc": f"acceleration: {choice}"}
 
 
-def axis_size(arrays) -> int:
+def axis_size(arrays, most: int = 110) -> int:
     """Width (CSS px) for a y axis whose tick labels must fit, minus sign included: from the
     longest label uPlot would print for these values (about 7 px a character at its 12 px
-    font, plus the ticks and the gap)."""
+    font, plus the ticks and the gap), at most ``most``."""
     values = np.concatenate([np.asarray(a, dtype=float).ravel() for a in arrays] or [[0.0]])
     values = values[np.isfinite(values)]
     lo, hi = (float(values.min()), float(values.max())) if len(values) else (0.0, 0.0)
@@ -100,7 +100,7 @@ def axis_size(arrays) -> int:
     step = span / 4  # uPlot puts a tick about every 50 px on charts this size
     decimals = max(0, -math.floor(math.log10(step)))
     widest = max(len(f"{v:,.{decimals}f}") for v in (lo, hi, -max(abs(lo), abs(hi))))
-    return int(min(110, max(50, 22 + 7 * widest)))
+    return int(min(most, max(50, 22 + 7 * widest)))
 
 
 @dataclass(frozen=True, eq=False)

@@ -16,6 +16,7 @@ import numpy as np
 import viser
 
 from .. import model
+from ..profiles import axis_size
 from .limits import LimitsPanel
 
 WIDTH = 430  # px: four plots and the controls fit beside a 3D view at 1400 x 900
@@ -43,17 +44,7 @@ class PlotsPanel:
                     series=({"label": "t (s)"}, {"label": "-"}),
                     title=model.TITLES[q],
                     scales={"x": {"time": False}, "bad": {"range": (0.0, 1.0)}},
-                    axes=(
-                        {
-                            "label": "t (s)",
-                            "size": 22,
-                            "labelSize": 13,
-                            "labelGap": 1,
-                            "labelFont": "bold 11px sans-serif",
-                            "font": "11px sans-serif",
-                        },
-                        {"size": 62, "space": 18, "font": "11px sans-serif"},  # "-5,000" fits
-                    ),
+                    axes=_axes(62),
                     legend={"live": True},
                     height=HEIGHT,
                 )
@@ -74,7 +65,11 @@ class PlotsPanel:
         for q, handle in self.plots.items():
             handle.series = self._series(outcome.series[q], grey=bool(stale))
             if fresh:
-                handle.data = outcome.plots[q]
+                data = outcome.plots[q]
+                axes = _axes(axis_size(data[1:], most=170))  # the widest tick label fits, with "-"
+                if handle.axes != axes:
+                    handle.axes = axes
+                handle.data = data
             unit = model.units(traj.space, q, traj.arm)
             handle.title = f"{model.TITLES[q]} ({unit})" + (" · last good plan" if stale else "")
         self.note.content = stale_note(outcome, stale)
@@ -100,6 +95,21 @@ class PlotsPanel:
                 s["stroke"] = GREY
             out.append(s)
         return tuple(out)
+
+
+def _axes(y_size: int) -> tuple:
+    """The time axis, and a y axis ``y_size`` px wide."""
+    return (
+        {
+            "label": "t (s)",
+            "size": 22,
+            "labelSize": 13,
+            "labelGap": 1,
+            "labelFont": "bold 11px sans-serif",
+            "font": "11px sans-serif",
+        },
+        {"size": y_size, "space": 18, "font": "11px sans-serif"},
+    )
 
 
 def _clock(t: float) -> str:
