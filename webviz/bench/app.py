@@ -86,9 +86,29 @@ def _bench_app(quick: bool) -> dict:
                 f"{np.median(out['page_ready_s']):.2f} s over "
                 f"{len(out['page_ready_s'])} loads"
             )
+            out["edit_to_plots"] = _edit_to_plots(chromium, 2 if quick else 12)
+            for mode, st in out["edit_to_plots"].items():
+                out["notes"].append(
+                    f"edit -> plots in the browser, {mode}: p50 {st['p50'] * 1e3:.0f} ms, "
+                    f"p90 {st['p90'] * 1e3:.0f} ms, max {st['max'] * 1e3:.0f} ms "
+                    f"({st['n']} edits; goal p90 <= 250 ms)"
+                )
         except ImportError:
-            out["notes"].append("playwright is not installed: no page-ready time")
+            out["notes"].append("playwright is not installed: no browser timings")
     return out
+
+
+def _launch(p, chromium: str):
+    return p.chromium.launch(
+        executable_path=chromium,
+        args=[
+            "--no-sandbox",
+            "--disable-gpu",
+            "--headless=new",
+            "--enable-unsafe-swiftshader",
+            "--disable-background-networking",
+        ],
+    )
 
 
 def _page_ready(chromium: str, loads: int) -> list[float]:
@@ -101,16 +121,7 @@ def _page_ready(chromium: str, loads: int) -> list[float]:
     times = []
     try:
         with sync_playwright() as p:
-            browser = p.chromium.launch(
-                executable_path=chromium,
-                args=[
-                    "--no-sandbox",
-                    "--disable-gpu",
-                    "--headless=new",
-                    "--enable-unsafe-swiftshader",
-                    "--disable-background-networking",
-                ],
-            )
+            browser = _launch(p, chromium)
             for _ in range(loads):
                 context = browser.new_context()
                 page = context.new_page()
@@ -123,6 +134,107 @@ def _page_ready(chromium: str, loads: int) -> list[float]:
     finally:
         app.stop()
     return times
+
+
+# In the page: snapshot every chart's data, then note the last input event (a click's pointerup,
+# a key) and the moment every chart holds new data; window.__webvizEdit gets the difference (ms).
+_ARM_EDIT = """() => {
+  const charts = () => Object.values(window.__viserTestpoints.uplots).map(c => c.chart);
+  const before = charts().map(u => u.data);
+  const w = window;
+  w.__webvizEdit = null;
+  w.__webvizInput = null;
+  const mark = () => { w.__webvizInput = performance.now(); };
+  document.addEventListener("pointerup", mark, true);
+  document.addEventListener("keydown", mark, true);
+  const poll = setInterval(() => {
+    const now = charts().map(u => u.data);
+    if (w.__webvizInput !== null && now.length === before.length
+        && now.every((d, i) => d !== before[i])) {
+      w.__webvizEdit = performance.now() - w.__webvizInput;
+      clearInterval(poll);
+      document.removeEventListener("pointerup", mark, true);
+      document.removeEventListener("keydown", mark, true);
+    }
+  }, 2);
+}"""
+
+
+def _edit_to_plots(chromium: str, rounds: int) -> dict:
+    """Browser-observed edit -> updated plots: from the input event that picks another method
+    (the option's pointerup) to the moment all four charts of the plots panel hold the new
+    plan's data, in the page's own clock. Every method in turn, paused and while playing, in
+    joint and task space; one tab at 1400x900. Edits whose plan is refused (no new data) are
+    left out and counted."""
+    from playwright.sync_api import sync_playwright
+
+    from ..laws import METHODS
+    from ..ui.app import start
+    from .timing import _stats, progress
+
+    app = start(port=0)
+    seconds: dict[str, list[float]] = {}
+    refused: dict[str, int] = {}
+    try:
+        with sync_playwright() as p:
+            browser = _launch(p, chromium)
+            page = browser.new_page(viewport={"width": 1400, "height": 900})
+            page.goto(app.url)
+            page.wait_for_selector("text=Method", timeout=30_000)
+            page.wait_for_function(
+                "() => window.__viserTestpoints && window.__viserTestpoints.uplots"
+                " && Object.keys(window.__viserTestpoints.uplots).length >= 4",
+                timeout=30_000,
+            )
+            (session,) = app.sessions.values()
+            session.wait_idle(20)
+
+            def pick(label: str, option: str) -> None:
+                page.get_by_label(label).click()
+                page.get_by_role("option", name=option, exact=True).click()
+
+            for space in ("joint", "task"):
+                if session.trajectory.space.value != space:
+                    pick("Space", space)
+                    session.wait_idle(20)
+                for playing in (False, True):
+                    if session.state.playing != playing:
+                        page.get_by_role("button", name="Pause" if not playing else "Play").click()
+                    mode = f"{space} space, {'playing' if playing else 'paused'}"
+                    progress(f"edit -> plots in the browser: {mode}")
+                    times, refused[mode] = seconds.setdefault(mode, []), 0
+                    for _ in range(rounds):
+                        for method in METHODS:
+                            if method == session.trajectory.method.value:
+                                continue
+                            page.evaluate(_ARM_EDIT)
+                            pick("Method", method)
+                            try:
+                                page.wait_for_function(
+                                    "() => window.__webvizEdit !== null", timeout=10_000
+                                )
+                                times.append(page.evaluate("window.__webvizEdit") / 1e3)
+                            except Exception:  # noqa: BLE001 (playwright's TimeoutError)
+                                session.wait_idle(20)
+                                if not session.state.stale:
+                                    times.append(10.0)  # counted: as slow as the timeout
+                                else:
+                                    refused[mode] += 1
+                            session.wait_idle(20)
+            browser.close()
+    finally:
+        app.stop()
+    out = {}
+    for mode, sec in seconds.items():
+        st = _stats(sec) if sec else {"median": float("nan"), "p90": float("nan"), "worst": 0}
+        out[mode] = {
+            "p50": st["median"],
+            "p90": st["p90"],
+            "max": st["worst"],
+            "n": len(sec),
+            "refused": refused[mode],
+        }
+    return out
 
 
 def _compute_latency(session, quick: bool) -> dict:

@@ -32,6 +32,7 @@ from .state import State
 from .worker import Planner, Player
 
 BUSY_AFTER = 0.15  # s: a plan taking longer shows the busy bar
+GUI_FIRST = 0.02  # s: the GUI's batch goes out alone before the scene's (see _gui_first)
 READOUT_EVERY = 0.2  # s: the text readouts during playback (the cursor moves every frame)
 SLIDER_EVERY = 0.25  # s: the time slider during playback (each move re-renders the panel)
 
@@ -53,6 +54,7 @@ class Session:
         self._slider_at = 0.0  # when the time slider was last moved by playback
         self._by_hand = False  # the arm shows a pose set by hand, not the trajectory's
         self._planning = None  # the plan under way (see _show_busy)
+        self._scene_timer: threading.Timer | None = None  # the plan's scene, sent after its GUI
         self._local = threading.local()  # see quiet
         self._closed = threading.Event()
         self.scene = Scene(
@@ -133,8 +135,15 @@ class Session:
         return not any(t.is_alive() for t in (self.planner._thread, self.player._thread))
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
-        """Block until every requested plan is done (tests and benchmarks)."""
-        return self.planner.wait_idle(timeout)
+        """Block until every requested plan is done and drawn (tests and benchmarks)."""
+        end = time.monotonic() + timeout
+        if not self.planner.wait_idle(timeout):
+            return False
+        timer = self._scene_timer
+        if timer is not None:
+            timer.join(max(0.0, end - time.monotonic()))
+            return not timer.is_alive()
+        return True
 
     def _error(self, title: str, body: str) -> None:
         body = counted(body)  # waypoints numbered from 1, as the list shows them
@@ -208,6 +217,7 @@ class Session:
             st.play_t = min(st.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
             methods = self.compare.methods()
+        self._gui_first(outcome)
 
         def progress(k: int, n: int) -> None:
             with self.lock:
@@ -262,15 +272,48 @@ class Session:
             self.busy.visible = True
 
     def _show_outcome(self, outcome: model.Outcome, settings: model.Settings) -> None:
+        """The new plan's panels: status, controls, plots, limits (GUI messages only; the
+        scene follows in ``_show_outcome_scene``, see ``_gui_first``)."""
         with self.silently():
             with self.target.atomic():
                 self.busy.visible = False
                 self.status.content = model.summary_text(outcome)
                 self.trajectory.show(outcome, settings, self.state.play_t)
                 self.plots.show(outcome)
-                self.scene.draw_path(outcome.traj)
-                if not self._by_hand:  # the arm posed by hand stays where it was put
-                    self._show_time(self.state.play_t, force=True)
+
+    def _show_outcome_scene(self, outcome: model.Outcome) -> None:
+        """The new plan in the 3D scene, if it is still the current one: its path, and the
+        arm at the playback time."""
+        with self.lock:
+            if self._closed.is_set() or self.state.outcome is not outcome:  # superseded
+                return
+            try:
+                with self.silently():
+                    with self.target.atomic():
+                        self.scene.draw_path(outcome.traj)
+                        if not self._by_hand:  # the arm posed by hand stays where it was put
+                            self._show_time(self.state.play_t, force=True)
+            except Exception:  # the tab closed under us
+                pass
+
+    def _gui_first(self, outcome: model.Outcome) -> None:
+        """Send the plan's GUI messages on their own, then its scene messages a little later.
+
+        The page applies a batch that holds a scene message in its next 3D frame, after
+        rendering (50-150 ms under software WebGL); a batch of GUI messages only, at once.
+        viser groups what is written within one send window (1/60 s) into one batch: flush,
+        and write the scene a little longer than a window later (on a timer: the planner
+        goes on), so that the plots reach the page before the path and the arm, not behind
+        their frame. Measured: edit -> plots in the browser p50 123-177 ms -> 45-50 ms
+        (``bench --only app``)."""
+        try:
+            self.target.flush()
+        except Exception:  # the tab closed under us
+            return
+        timer = threading.Timer(GUI_FIRST, self._show_outcome_scene, (outcome,))
+        timer.daemon = True
+        self._scene_timer = timer
+        timer.start()
 
     def _show_stale(self, reason: str) -> None:
         """No plan for what the controls say: the reason stays on screen (not only in a
