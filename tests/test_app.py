@@ -461,6 +461,23 @@ def test_start_defaults_to_loopback():
         app.stop()
 
 
+def test_start_reads_every_icon_the_panels_show_before_a_tab_connects():
+    import re
+    from pathlib import Path
+
+    from viser._icons import svg_from_icon
+
+    from webviz.ui import app
+
+    used = set()
+    for path in Path(app.__file__).parent.rglob("*.py"):
+        used |= set(re.findall(r"viser\.Icon\.([A-Z0-9_]+)", path.read_text()))
+    assert used and {getattr(viser.Icon, name) for name in used} == set(app.ICONS)
+    svg_from_icon.cache_clear()
+    app.warm_icons()
+    assert svg_from_icon.cache_info().currsize == len(app.ICONS)
+
+
 def test_compare_view_rows_paths_and_errors(session):
     for method in ("quintic", "trapezoid", "optimal"):
         session.compare.boxes[method].value = True

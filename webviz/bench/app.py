@@ -80,11 +80,15 @@ def _bench_app(quick: bool) -> dict:
     chromium = shutil.which("chromium")
     if chromium:
         try:
-            out["page_ready_s"] = _page_ready(chromium, 2 if quick else 5)
+            ready = _page_ready(chromium, 2 if quick else 5)
+            out["page_ready"] = ready
             out["notes"].append(
-                f"page ready in headless chromium: median "
-                f"{np.median(out['page_ready_s']):.2f} s over "
-                f"{len(out['page_ready_s'])} loads"
+                "page ready in headless chromium, a fresh server per load, medians of "
+                f"{ready['loads']}: webviz {ready['webviz_s']:.2f} s (robot, panels and the "
+                f"four plots drawn) against bare viser {ready['bare_s']:.2f} s (the same URDF's "
+                f"robot drawn): {ready['ratio']:.2f}x (goal <= 1.5x); longest freeze in the "
+                f"8 s after: webviz {ready['webviz_freeze_s']:.2f} s, bare viser "
+                f"{ready['bare_freeze_s']:.2f} s"
             )
             out["edit_to_plots"] = _edit_to_plots(chromium, 2 if quick else 12)
             for mode, st in out["edit_to_plots"].items():
@@ -111,29 +115,108 @@ def _launch(p, chromium: str):
     )
 
 
-def _page_ready(chromium: str, loads: int) -> list[float]:
-    """Seconds from navigation to the GUI's first widget, in fresh browser contexts."""
+# In the page, from navigation on: when the robot is drawn (every geometry node of the URDF
+# holds its mesh), when the panels are (the Method box) and the four plots hold data; and every
+# long task (the page frozen for > 50 ms).
+_MILESTONES = """(() => {
+  const w = window; w.__webvizReady = {}; w.__webvizLong = [];
+  try {
+    new PerformanceObserver(l => l.getEntries().forEach(
+      e => w.__webvizLong.push([e.startTime, e.duration]))
+    ).observe({type: "longtask", buffered: true});
+  } catch (e) {}
+  const hasMesh = (o) => {
+    let found = false;
+    o.traverse(c => { if (c.isMesh) found = true; });
+    return found;
+  };
+  const poll = setInterval(() => {
+    const m = w.__webvizReady, now = performance.now(), mut = w.__viserMutable;
+    if (!m.robot && mut && mut.nodeRefFromName) {
+      const geo = Object.entries(mut.nodeRefFromName).filter(
+        ([n]) => n.startsWith("/robot/") && /geometry_\\d+$/.test(n));
+      const drawn = ([, r]) => { const o = r.current ?? r; return o && o.traverse && hasMesh(o); };
+      if (geo.length && geo.every(drawn)) m.robot = now;
+    }
+    const labels = [...document.querySelectorAll("label")];
+    if (!m.panels && labels.some(l => l.textContent.trim() === "Method")) m.panels = now;
+    const up = w.__viserTestpoints && w.__viserTestpoints.uplots;
+    if (!m.plots && up && Object.keys(up).length >= 4
+        && Object.values(up).every(c => c.chart.data[0].length > 2)) m.plots = now;
+    if (now > 60000) clearInterval(poll);
+  }, 10);
+})();"""
+
+
+def _bare_viser(arm):
+    """A bare viser server showing ``arm``'s URDF, as webviz draws it: (url, stop)."""
+    import viser
+    from viser.extras import ViserUrdf
+
+    from ..meshes import display_model
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    ViserUrdf(server, display_model(arm)[0], root_node_name="/robot")
+    return f"http://127.0.0.1:{server.get_port()}", server.stop
+
+
+def _page_ready(chromium: str, loads: int) -> dict:
+    """Page ready, webviz against bare viser with the same URDF, loads alternating, each on a
+    fresh server (a user's first tab) in a fresh browser context at 1400x900: seconds from
+    navigation to bare viser's robot drawn, and to webviz's robot, panels and four plots (with
+    the first plan's data) drawn; and each page's longest freeze (long task) in the 8 s after."""
     from playwright.sync_api import sync_playwright
 
     from ..ui.app import start
+    from .timing import progress
 
-    app = start(port=0)
-    times = []
-    try:
-        with sync_playwright() as p:
-            browser = _launch(p, chromium)
-            for _ in range(loads):
-                context = browser.new_context()
-                page = context.new_page()
-                t0 = time.perf_counter()
-                page.goto(app.url)
-                page.wait_for_selector("text=Method", timeout=30_000)
-                times.append(time.perf_counter() - t0)
-                context.close()
-            browser.close()
-    finally:
-        app.stop()
-    return times
+    arm = load_arm()
+    times = {"bare": [], "webviz": []}
+    freeze = {"bare": [], "webviz": []}
+    steps = {"bare": [], "webviz": []}  # each milestone's time, per load
+    with sync_playwright() as p:
+        browser = _launch(p, chromium)
+        for k in range(loads):
+            progress(f"page ready: load {k + 1} of {loads}")
+            for kind in ("bare", "webviz"):
+                if kind == "bare":
+                    url, stop = _bare_viser(arm)
+                else:
+                    app = start(port=0, robot=arm)
+                    url, stop = app.url, app.stop
+                context = browser.new_context(viewport={"width": 1400, "height": 900})
+                try:
+                    page = context.new_page()
+                    page.add_init_script(_MILESTONES)
+                    page.goto(url)
+                    done = "m.robot" if kind == "bare" else "m.robot && m.panels && m.plots"
+                    page.wait_for_function(
+                        f"() => {{ const m = window.__webvizReady; return {done}; }}",
+                        timeout=60_000,
+                    )
+                    m = page.evaluate("window.__webvizReady")
+                    ready = max(m["robot"], m.get("panels", 0), m.get("plots", 0))
+                    time.sleep(8.0)
+                    tasks = page.evaluate("window.__webvizLong")
+                    times[kind].append(ready / 1e3)
+                    steps[kind].append({k: v / 1e3 for k, v in m.items()})
+                    freeze[kind].append(max([d for _, d in tasks] or [0.0]) / 1e3)
+                finally:
+                    context.close()
+                    stop()
+        browser.close()
+    bare, ours = float(np.median(times["bare"])), float(np.median(times["webviz"]))
+    return {
+        "loads": loads,
+        "bare_s": bare,
+        "webviz_s": ours,
+        "ratio": ours / bare,
+        "bare_all_s": times["bare"],
+        "webviz_all_s": times["webviz"],
+        "milestones_s": steps,
+        "bare_freeze_s": float(np.median(freeze["bare"])),
+        "webviz_freeze_s": float(np.median(freeze["webviz"])),
+    }
 
 
 # In the page: snapshot every chart's data, then note the last input event (a click's pointerup,

@@ -82,9 +82,41 @@ def start(host: str = "127.0.0.1", port: int = 8080, robot: Arm | str | Path | N
     logging.getLogger("websockets").setLevel(logging.ERROR)
     server = client.server(host, port)
     app = App(server, arm)
+    warm_icons()
     gc.collect()
     gc.freeze()  # what start-up made lives on: collections no longer walk it (plan latency)
     return app
+
+
+# Every icon the panels show (tests/test_app.py checks the list against the code). viser reads
+# an icon's SVG from its zip of 5000 icons the first time it is used, the zip's whole directory
+# again for each one: about 20 ms an icon, 0.2-0.3 s of the first tab's start. start() reads
+# them before any tab connects.
+ICONS = (
+    viser.Icon.ALERT_TRIANGLE,
+    viser.Icon.ARROW_BACK_UP,
+    viser.Icon.ARROW_FORWARD_UP,
+    viser.Icon.CHART_DOTS,
+    viser.Icon.CHART_LINE,
+    viser.Icon.CHECK,
+    viser.Icon.DOWNLOAD,
+    viser.Icon.LAYOUT_COLUMNS,
+    viser.Icon.MAP_PIN,
+    viser.Icon.PLAYER_PAUSE,
+    viser.Icon.PLAYER_PLAY,
+    viser.Icon.ROBOT,
+    viser.Icon.UPLOAD,
+)
+
+
+def warm_icons() -> None:
+    """Read ICONS into viser's icon cache (a no-op if viser's private reader moved)."""
+    try:
+        from viser._icons import svg_from_icon
+    except ImportError:
+        return
+    for icon in ICONS:
+        svg_from_icon(icon)
 
 
 def _give_back(session: Session) -> None:
