@@ -53,6 +53,14 @@ def _bench_app(quick: bool) -> dict:
         session.trajectory.samples.value = 1000
         session.wait_idle()
         latency = _compute_latency(session, quick)
+
+        def replan():
+            """The planner's job and the scene's part after it, without the pause between
+            (the scene goes a send window after the GUI: see Session._gui_first)."""
+            outcome = session.replan_now()
+            session._scene_timer.cancel()
+            session._show_outcome_scene(outcome)
+
         cases = {f"compute {k}": v for k, v in latency["compute"].items()}
         cases.update({f"compute {k} (gc frozen)": v for k, v in latency["compute_frozen"].items()})
         for method in METHODS:
@@ -61,7 +69,7 @@ def _bench_app(quick: bool) -> dict:
                 session.trajectory.via.value = LAWS[method].vias[0]
             cases.update(
                 time_interleaved(
-                    {f"replan + send, 4 waypoints, 1000 samples: {method}": session.replan_now},
+                    {f"replan + send, 4 waypoints, 1000 samples: {method}": replan},
                     3 if quick else 15,
                     warmup=1,
                 )
