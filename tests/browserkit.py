@@ -42,6 +42,26 @@ PROJECT = """([name, dx, dy, dz]) => {
 }"""
 
 
+# Every message batch the page gets from the server, as viser's websocket worker hands it to the
+# page: [time, [[type, uuid or node name, updated props], ...]] (the newest 400 batches).
+RECORD_BATCHES = """(() => {
+  const Base = window.Worker;
+  window.__webvizBatches = [];
+  window.Worker = function (...args) {
+    const worker = new Base(...args);
+    worker.addEventListener("message", (e) => {
+      const d = e.data;
+      if (!d || d.type !== "message_batch") return;
+      const b = window.__webvizBatches;
+      b.push([performance.now(), d.messages.map(
+        m => [m.type, m.uuid ?? m.name ?? null, m.updates ? Object.keys(m.updates) : []])]);
+      if (b.length > 400) b.splice(0, b.length - 400);
+    });
+    return worker;
+  };
+})();"""
+
+
 def require_browser():
     if CHROMIUM is None:
         if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
@@ -61,6 +81,7 @@ class Tab:
             viewport={"width": 1400, "height": 900}, accept_downloads=True
         )
         self.context.route("**/*", self._route)
+        self.context.add_init_script(RECORD_BATCHES)
         self.page = self.context.new_page()
         self.received = []  # the size of every websocket frame the page received
         self.page.on(

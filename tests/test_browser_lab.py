@@ -132,6 +132,29 @@ def test_the_time_cursor_follows_playback_with_little_traffic(tab):
     )
 
 
+def test_a_new_plans_plots_come_in_a_batch_without_scene_messages(tab):
+    """The page applies a batch holding a scene message only at its next 3D frame, after
+    rendering; a GUI-only batch at once. So the plan's plots must not ride with its path."""
+    plots = {uuid(h) for h in tab.session.plots.plots.values()}
+    before = tab.chart_data("pos")
+    tab.page.evaluate("window.__webvizBatches.length = 0")
+    tab.page.get_by_label("Method").click()
+    other = "trapezoid" if tab.session.trajectory.method.value != "trapezoid" else "quintic"
+    tab.page.get_by_role("option", name=other, exact=True).click()
+    assert tab.wait_for(lambda: tab.chart_data("pos") != before)
+    assert tab.session.wait_idle(20)
+    time.sleep(0.5)
+    batches = [b for _, b in tab.page.evaluate("window.__webvizBatches")]
+    carrying = [b for b in batches if any(u in plots and "data" in keys for _, u, keys in b)]
+    assert carrying, "no batch carried the new plot data"
+    for batch in carrying:
+        scene = [(t, u) for t, u, _ in batch if not t.startswith(("Gui", "Notification"))]
+        assert not scene, f"the plots came with scene messages: {scene[:5]}"
+    # and the path did follow, in a later batch
+    path = tab.session.scene.path._impl.name
+    assert any(u == path for b in batches for _, u, _ in b if b not in carrying)
+
+
 def test_arrow_keys_on_a_slider_move_the_slider_not_the_camera(tab):
     s = tab.session
     tab.tab("Arm")

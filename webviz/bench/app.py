@@ -55,11 +55,10 @@ def _bench_app(quick: bool) -> dict:
         latency = _compute_latency(session, quick)
 
         def replan():
-            """The planner's job and the scene's part after it, without the pause between
-            (the scene goes a send window after the GUI: see Session._gui_first)."""
-            outcome = session.replan_now()
-            session._scene_timer.cancel()
-            session._show_outcome_scene(outcome)
+            """The planner's job, and the scene's part that follows it on its own thread once
+            the GUI's batch has left (see Session._gui_first; no tab is connected here)."""
+            session.replan_now()
+            session._scene_thread.join()
 
         cases = {f"compute {k}": v for k, v in latency["compute"].items()}
         cases.update({f"compute {k} (gc frozen)": v for k, v in latency["compute_frozen"].items()})

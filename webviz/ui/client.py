@@ -67,3 +67,20 @@ def server(host: str, port: int) -> viser.ViserServer:
             return viser.ViserServer(host=host, port=port, verbose=False)
         finally:
             viser.infra.WebsockServer = original
+
+
+def sent_check(target):
+    """A function telling whether everything written to ``target`` (a ClientHandle, or the
+    server: every client) until now has been taken from viser's send buffer into a batch,
+    so that whatever is written next travels in a later batch; None where viser's private
+    buffer is not found (another version), and the caller falls back on a pause."""
+    try:
+        if isinstance(target, viser.ClientHandle):
+            buffer = target._websock_connection.get_message_buffer()
+        else:
+            buffer = target._websock_server.get_message_buffer()
+        mark = buffer.message_counter - 1
+        cursors = buffer.generator_cursors
+    except AttributeError:
+        return None
+    return lambda: all(sent >= mark for sent in list(cursors.values()))

@@ -21,7 +21,7 @@ from ..arm import Arm, load_arm
 from ..errors import WebvizError, counted
 from ..files import csv_bytes, npz_bytes, ros_yaml_bytes, sidecar_bytes
 from ..kinematics import fk
-from . import model
+from . import client, model
 from .panels.arm import ArmPanel, current_choice
 from .panels.compare import ComparePanel
 from .panels.plots import PlotsPanel
@@ -32,7 +32,7 @@ from .state import State
 from .worker import Planner, Player
 
 BUSY_AFTER = 0.15  # s: a plan taking longer shows the busy bar
-GUI_FIRST = 0.02  # s: the GUI's batch goes out alone before the scene's (see _gui_first)
+GUI_FIRST = 0.1  # s: at most this long the scene waits for the GUI's batch (see _gui_first)
 READOUT_EVERY = 0.2  # s: the text readouts during playback (the cursor moves every frame)
 SLIDER_EVERY = 0.25  # s: the time slider during playback (each move re-renders the panel)
 
@@ -54,7 +54,7 @@ class Session:
         self._slider_at = 0.0  # when the time slider was last moved by playback
         self._by_hand = False  # the arm shows a pose set by hand, not the trajectory's
         self._planning = None  # the plan under way (see _show_busy)
-        self._scene_timer: threading.Timer | None = None  # the plan's scene, sent after its GUI
+        self._scene_thread: threading.Thread | None = None  # sends a plan's scene after its GUI
         self._local = threading.local()  # see quiet
         self._closed = threading.Event()
         self.scene = Scene(
@@ -139,10 +139,10 @@ class Session:
         end = time.monotonic() + timeout
         if not self.planner.wait_idle(timeout):
             return False
-        timer = self._scene_timer
-        if timer is not None:
-            timer.join(max(0.0, end - time.monotonic()))
-            return not timer.is_alive()
+        thread = self._scene_thread
+        if thread is not None:
+            thread.join(max(0.0, end - time.monotonic()))
+            return not thread.is_alive()
         return True
 
     def _error(self, title: str, body: str) -> None:
@@ -297,23 +297,32 @@ class Session:
                 pass
 
     def _gui_first(self, outcome: model.Outcome) -> None:
-        """Send the plan's GUI messages on their own, then its scene messages a little later.
+        """Send the plan's GUI messages on their own, then its scene messages in a later batch.
 
         The page applies a batch that holds a scene message in its next 3D frame, after
         rendering (50-150 ms under software WebGL); a batch of GUI messages only, at once.
         viser groups what is written within one send window (1/60 s) into one batch: flush,
-        and write the scene a little longer than a window later (on a timer: the planner
-        goes on), so that the plots reach the page before the path and the arm, not behind
-        their frame. Measured: edit -> plots in the browser p50 123-177 ms -> 45-50 ms
-        (``bench --only app``)."""
+        and write the scene (on a thread of its own: the planner goes on) once viser has taken
+        the GUI messages into a batch, so that the plots reach the page before the path and
+        the arm, not behind their frame. Measured: edit -> plots in the browser p50 123-177 ms
+        -> 45-50 ms (``bench --only app``)."""
         try:
+            sent = client.sent_check(self.target)
             self.target.flush()
         except Exception:  # the tab closed under us
             return
-        timer = threading.Timer(GUI_FIRST, self._show_outcome_scene, (outcome,))
-        timer.daemon = True
-        self._scene_timer = timer
-        timer.start()
+
+        def scene() -> None:
+            end = time.monotonic() + GUI_FIRST
+            while sent is not None and not sent() and time.monotonic() < end:
+                time.sleep(0.002)
+            if sent is None:
+                time.sleep(GUI_FIRST)
+            self._show_outcome_scene(outcome)
+
+        thread = threading.Thread(target=scene, daemon=True, name="webviz-scene")
+        self._scene_thread = thread
+        thread.start()
 
     def _show_stale(self, reason: str) -> None:
         """No plan for what the controls say: the reason stays on screen (not only in a
