@@ -31,6 +31,7 @@ CORE = [
     "webviz.ppoly",
     "webviz.trajectory",
     "webviz.limits",
+    "webviz.display",
 ]
 
 

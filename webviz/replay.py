@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .display import axis_scales, limits_table, units
 from .errors import InvalidInputError
 from .trajectory import Trajectory
 
@@ -48,11 +49,12 @@ FPS = 30.0  # recorded frames per second of trajectory time
 MAX_FRAMES = 3600  # at most (two minutes at 30 fps; longer motions get fewer per second)
 RED = "#d62728"
 GREEN = "#2ca02c"
+RED_CELL = f'style="color:{RED};font-weight:bold"'  # a limits-table cell over its limit
+TABLE, NOTE = '<table class="wv-table">', "<p class='wv-note'>"  # the limits table's tags
 PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)
 PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
 QUANTITIES = ("pos", "vel", "acc", "jerk")
 TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
-SUFFIX = {"pos": "", "vel": "/s", "acc": "/s²", "jerk": "/s³"}
 DATA_ID = "webviz-replay-data"
 _MUTE = threading.Lock()
 
@@ -221,23 +223,6 @@ def _finite_or_none(values) -> list:
     return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float)]
 
 
-def _units(traj: Trajectory, quantity: str, space: str | None = None) -> str:
-    """Display unit: deg for revolute joints, mm for prismatic ones, m for the tool."""
-    if (space or traj.space) != "joint":
-        return "m" + SUFFIX[quantity]
-    kinds = sorted({"mm" if p else "deg" for p in traj.arm.chain.prismatic})
-    return " | ".join(k + SUFFIX[quantity] for k in kinds)
-
-
-def _joint_scales(traj: Trajectory) -> np.ndarray:
-    return np.where(traj.arm.chain.prismatic, 1000.0, math.degrees(1.0))
-
-
-def _axis_scales(traj: Trajectory) -> np.ndarray:
-    """Per planned axis, SI -> display: deg for revolute joints, mm for prismatic, m (task)."""
-    return _joint_scales(traj) if traj.space == "joint" else np.ones(traj.dim)
-
-
 def _data_json(traj: Trajectory, violations) -> str:
     data = {
         "format": "webviz-replay/1",
@@ -247,8 +232,8 @@ def _data_json(traj: Trajectory, violations) -> str:
         "duration": float(traj.t[-1] - traj.t[0]),
         "axis_names": list(traj.axis_names),
         "joint_names": list(traj.joint_names),
-        "scale": [float(k) for k in _axis_scales(traj)],
-        "units": {q: _units(traj, q) for q in QUANTITIES},
+        "scale": [float(k) for k in axis_scales(traj)],
+        "units": {q: units(traj.space, q, traj.arm) for q in QUANTITIES},
         "titles": TITLES,
         "palette": list(PALETTE),
         "limits": {q: _finite_or_none(traj.limits[k]) for k, q in enumerate(QUANTITIES) if k},
@@ -267,51 +252,6 @@ def _data_json(traj: Trajectory, violations) -> str:
     }
     # inside <script>: no "</" may appear (it never does outside strings in JSON)
     return json.dumps(data, allow_nan=False, separators=(",", ":")).replace("<", "\\u003c")
-
-
-def _num(value: float) -> str:
-    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
-
-
-def _limits_table(traj: Trajectory, m) -> str:
-    """Per axis the peak and its % of the limit, over 100 % and impulses in red; in task space
-    the robot's joints against their own limits too."""
-    red = f'style="color:{RED};font-weight:bold"'
-    k = _axis_scales(traj)
-    head = "".join(f"<th>{q} ({_units(traj, q)})</th>" for q in ("vel", "acc", "jerk"))
-    rows = [f"<tr><th>axis</th>{head}</tr>"]
-    for i, name in enumerate(traj.axis_names):
-        cells = []
-        for q in ("vel", "acc", "jerk"):
-            if m.impulsive[q][i]:
-                cells.append(f"<td {red}>impulsive</td>")
-                continue
-            pct, peak = float(m.percent[q][i]), float(m.peak[q][i]) * k[i]
-            if not math.isfinite(pct):
-                cells.append(f"<td>– ({_num(peak)})</td>")
-                continue
-            style = f" {red}" if pct > 100 + 1e-7 else ""
-            cells.append(f"<td{style}>{pct:.0f} % ({_num(peak)})</td>")
-        rows.append(f"<tr><td>{html.escape(name)}</td>{''.join(cells)}</tr>")
-    out = '<table class="wv-table">' + "".join(rows) + "</table>"
-    if traj.space == "task" and m.joint_percent:
-        quantities = [q for q in ("vel", "acc", "jerk") if q in m.joint_percent]
-        head = "".join(f"<th>{q} ({_units(traj, q, 'joint')})</th>" for q in quantities)
-        kj = _joint_scales(traj)
-        rows = [f"<tr><th>joint</th>{head}</tr>"]
-        for i, name in enumerate(traj.joint_names):
-            cells = []
-            for q in quantities:
-                pct = float(m.joint_percent[q][i])
-                style = f" {red}" if pct > 100 + 1e-7 else ""
-                peak = float(m.joint_peak[q][i]) * kj[i]
-                cells.append(f"<td{style}>{pct:.0f} % ({_num(peak)})</td>")
-            rows.append(f"<tr><td>{html.escape(name)}</td>{''.join(cells)}</tr>")
-        out += (
-            "<p class='wv-note'>The robot's joints, against their own limits:</p>"
-            '<table class="wv-table">' + "".join(rows) + "</table>"
-        )
-    return out
 
 
 def _panel(traj: Trajectory, m, violations, audit: str) -> str:
@@ -344,6 +284,7 @@ def _panel(traj: Trajectory, m, violations, audit: str) -> str:
         '<canvas class="wv-cursor"></canvas></div>'
         for q in QUANTITIES
     )
+    table = limits_table(traj, m, table=TABLE, red=RED_CELL, note=NOTE)
     return (
         '<div id="webviz-panel"><h1>webviz replay</h1>'
         f'<p class="wv-about">{about}</p>'
@@ -351,7 +292,7 @@ def _panel(traj: Trajectory, m, violations, audit: str) -> str:
         '<span class="wv-hint">(the player below the 3D view: play/pause, '
         "drag the time bar, speed)</span></div>"
         f'<div id="wv-legend"></div><div id="wv-plots">{plots}</div>'
-        f'<h2>Limits</h2><div id="wv-limits">{_limits_table(traj, m)}</div>'
+        f'<h2>Limits</h2><div id="wv-limits">{table}</div>'
         f'<h2>Violations</h2><div id="wv-verdict">{verdict}</div></div>'
     )
 

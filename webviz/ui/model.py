@@ -3,7 +3,8 @@
 The app's callbacks read widgets into ``Settings``, call ``compute`` (the one back-end
 function: plan, metrics, plot data), and write the ``Outcome`` back to widgets. Keeping it
 here makes every piece of the app's logic testable without a browser or a server.
-Display units live here too: the UI shows joint angles in degrees, everything else in SI.
+Display units (``units``, ``axis_scales``, ``joint_scales``, ``SUFFIX``, ``DEG``) and the limits
+table come from ``webviz.display`` (shared with the replay) and are re-exported here.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from .. import display
 from ..arm import Arm
+from ..display import DEG, SUFFIX, axis_scales, joint_scales, units  # noqa: F401 (re-exported)
 from ..errors import WebvizError
 from ..kinematics import fk, ik, ik_numeric, resolved_rate, tool_pose, tool_target
 from ..laws import LAWS
@@ -28,33 +31,12 @@ QUANTITIES = ("pos", "vel", "acc", "jerk")
 TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
 PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
 SEED_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
-DEG = math.degrees(1.0)
 MM_PER_DEG = 1000.0 / DEG  # a sliding joint's display number per revolute one (mm vs deg)
-SUFFIX = {"pos": "", "vel": "/s", "acc": "/s²", "jerk": "/s³"}
-
-
-def units(space: str, quantity: str, arm: Arm | None = None) -> str:
-    """Display unit: deg for revolute joints, mm for prismatic ones, m for the tool."""
-    if space != "joint":
-        return "m" + SUFFIX[quantity]
-    kinds = sorted({"mm" if p else "deg" for p in arm.chain.prismatic}) if arm else ["deg"]
-    return " | ".join(k + SUFFIX[quantity] for k in kinds)
 
 
 def display_scale(space: str) -> float:
     """Factor from SI to display units for angles (degrees) and the tool (metres)."""
     return DEG if space == "joint" else 1.0
-
-
-def axis_scales(traj: Trajectory) -> np.ndarray:
-    """Per planned axis, SI -> display: deg for revolute joints, mm for prismatic, m (task)."""
-    if traj.space != "joint":
-        return np.ones(traj.dim)
-    return np.where(traj.arm.chain.prismatic, 1000.0, DEG)
-
-
-def joint_scales(arm: Arm) -> np.ndarray:
-    return np.where(arm.chain.prismatic, 1000.0, DEG)
 
 
 def start_pose(arm: Arm) -> np.ndarray:
@@ -317,54 +299,16 @@ def plot_data(traj: Trajectory) -> tuple[dict, dict]:
     return plots, series
 
 
-def _num(value: float) -> str:
-    return "0" if abs(value) < 1e-9 else f"{value:.3g}"
-
-
 RED = 'style="color:#d62728;font-weight:bold"'
+TABLE = '<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
+NOTE = "<p style='font-size:0.8em;margin:0.4em 0 0'>"  # before the joints' table (task space)
 
 
 def limits_table(outcome: Outcome) -> str:
     """HTML: per axis the peak and its % of the limit; anything over 100 % in red. In task
-    space a second table gives the robot's joints against their own limits."""
-    m, traj = outcome.metrics, outcome.traj
-    k = axis_scales(traj)
-    head = "".join(
-        f"<th>{q} ({units(traj.space, q, traj.arm)})</th>" for q in ("vel", "acc", "jerk")
-    )
-    rows = [f"<tr><th>axis</th>{head}</tr>"]
-    for i, name in enumerate(traj.axis_names):
-        cells = []
-        for q in ("vel", "acc", "jerk"):
-            if m.impulsive[q][i]:
-                cells.append(f"<td {RED}>impulsive</td>")
-                continue
-            pct = m.percent[q][i]
-            text = f"{pct:.0f} % ({_num(m.peak[q][i] * k[i])})"
-            style = f" {RED}" if pct > 100 + 1e-7 else ""
-            cells.append(f"<td{style}>{text}</td>")
-        rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
-    html = TABLE + "".join(rows) + "</table>"
-    if traj.space == "task" and m.joint_percent:
-        quantities = [q for q in ("vel", "acc", "jerk") if q in m.joint_percent]
-        head = "".join(f"<th>{q} ({units('joint', q, traj.arm)})</th>" for q in quantities)
-        kj = joint_scales(traj.arm)
-        rows = [f"<tr><th>joint</th>{head}</tr>"]
-        for i, name in enumerate(traj.joint_names):
-            cells = []
-            for q in quantities:
-                pct = m.joint_percent[q][i]
-                style = f" {RED}" if pct > 100 + 1e-7 else ""
-                cells.append(f"<td{style}>{pct:.0f} % ({_num(m.joint_peak[q][i] * kj[i])})</td>")
-            rows.append(f"<tr><td>{name}</td>{''.join(cells)}</tr>")
-        html += (
-            "<p style='font-size:0.8em;margin:0.4em 0 0'>The robot's joints, against "
-            "their own limits:</p>" + TABLE + "".join(rows) + "</table>"
-        )
-    return html
-
-
-TABLE = '<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
+    space a second table gives the robot's joints against their own limits
+    (``webviz.display.limits_table``, in the app's styling)."""
+    return display.limits_table(outcome.traj, outcome.metrics, table=TABLE, red=RED, note=NOTE)
 
 
 def violations_text(outcome: Outcome, limit: int = 8) -> str:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..chain import fk_jets
+from ..display import SUFFIX, axis_scales, joint_units
 from ..jets import derivatives
 from ..trajectory import Trajectory
 from . import model
@@ -67,7 +68,7 @@ def tool_speed(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
 def axis_profile(traj: Trajectory, axis: int, t) -> tuple[np.ndarray, np.ndarray]:
     """One planned axis's velocity and acceleration at times ``t``, display units (deg/s for
     a revolute joint, mm/s for a prismatic one, m/s in task space)."""
-    k = model.axis_scales(traj)[axis]
+    k = axis_scales(traj)[axis]
     vel, acc = traj.at(t, orders=(1, 2))
     return vel[:, axis] * k, acc[:, axis] * k
 
@@ -77,8 +78,8 @@ def units(traj: Trajectory, choice: str) -> dict[str, str]:
     if choice == TOOL_SPEED or traj.space != "joint":
         base = "m"
     else:
-        base = "mm" if traj.arm.chain.prismatic[traj.axis_names.index(choice)] else "deg"
-    return {q: base + model.SUFFIX[q] for q in QUANTITIES}
+        base = joint_units(traj.arm)[traj.axis_names.index(choice)]
+    return {q: base + SUFFIX[q] for q in QUANTITIES}
 
 
 def titles(choice: str) -> dict[str, str]:

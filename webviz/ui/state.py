@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..arm import Arm
+from ..display import joint_scales, joint_units
 from ..errors import WebvizError
 from ..files import is_number, parse_waypoints, waypoints_text
 from ..kinematics import fk, ik, ik_numeric, tool_pose, tool_target
@@ -303,11 +304,8 @@ class State:
     def _axes(self) -> list[tuple[str, str, float]]:
         """Per entry field: name, display unit, display units per SI unit."""
         if self.kind == "joint":
-            k = model.joint_scales(self.arm)
-            return [
-                (n, "mm" if p else "deg", float(s))
-                for n, p, s in zip(self.arm.joint_names, self.arm.chain.prismatic, k)
-            ]
+            units, k = joint_units(self.arm), joint_scales(self.arm)
+            return [(n, u, float(s)) for n, u, s in zip(self.arm.joint_names, units, k)]
         return [(a, "mm", 1000.0) for a in ("x", "y", "z")]
 
     def entry_fields(self) -> tuple[str, ...]:
@@ -405,7 +403,7 @@ class State:
     def view(self, notes=None) -> View:
         notes = self.notes() if notes is None else notes
         if self.kind == "joint":
-            k = model.joint_scales(self.arm)
+            k = joint_scales(self.arm)
             columns = tuple(f"{n} ({u})" for n, u, _ in self._axes())
             decimals = 2
         else:

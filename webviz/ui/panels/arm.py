@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from ... import robots
+from ...display import joint_scales, joint_units
 from .. import model
 
 JOG = ("x-", "x+", "y-", "y+", "z-", "z+")
@@ -64,10 +65,10 @@ class ArmPanel:
         for s in self.joints:
             s.remove()
         self.joints = []
-        self.scales = model.joint_scales(arm)
+        self.scales = joint_scales(arm)
         with self.folder:
-            for name, (lo, hi), k, kind in zip(arm.joint_names, arm.limits, self.scales, arm.kinds):
-                unit = "mm" if kind == "prismatic" else "deg"
+            units = joint_units(arm)
+            for name, (lo, hi), k, unit in zip(arm.joint_names, arm.limits, self.scales, units):
                 if not np.isfinite(lo):  # a continuous joint: one turn either way
                     lo, hi = -2 * math.pi, 2 * math.pi
                 lo, hi = round(lo * k, 2), round(hi * k, 2)
