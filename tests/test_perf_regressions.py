@@ -253,9 +253,14 @@ def test_optimal_passes_equal_every_line_bit_for_bit(rng):
             with pytest.raises(InfeasibleError):
                 xlo, xhi, why = optimal._backward(s, knots, xm, end, h2, lo_a, lo_b, up_a)
                 optimal._forward(xlo, xhi, why, h2, lo_a, lo_b, up_a)
+            with pytest.raises(InfeasibleError):  # the build's way: lines pruned once for both
+                optimal._passes(s, knots, xm, end, h2, lo_a, lo_b, up_a)
             continue
         xlo, xhi, why = optimal._backward(s, knots, xm, end, h2, lo_a, lo_b, up_a)
         x, axis = optimal._forward(xlo, xhi, why, h2, lo_a, lo_b, up_a)
+        for a, b in zip(ref, (xlo, xhi, why, x, axis)):
+            assert np.array_equal(a, b)
+        (xlo, xhi, why), (x, axis) = optimal._passes(s, knots, xm, end, h2, lo_a, lo_b, up_a)
         for a, b in zip(ref, (xlo, xhi, why, x, axis)):
             assert np.array_equal(a, b)
     assert general > 0  # the cases a finer grid never reaches were exercised

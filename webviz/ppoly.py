@@ -347,6 +347,68 @@ class PiecewisePoly:
             best = max(best, float((values / lim[inner]).max()))
         return float(max(best, ratio[~over].max(initial=0.0)))
 
+    def slowdown(self, limits: dict) -> float:
+        """The smallest k >= 1 such that ``scaled(k)`` keeps each p^(nu) within ``limits[nu]``
+        (per axis), for all the orders given: max(1, peak_ratio(nu) ** (1 / nu) over them),
+        since the nu-th derivative's peaks scale as 1 / k**nu.
+
+        Pruned as ``peak_ratio`` is, but against the largest k found so far over all the
+        orders, and one root finding serves them all: only the (piece, axis) pairs whose
+        Bernstein bound could beat it by more than 1e-12 of it get their critical points.
+        Whenever the exact k is above 1 the result is it, to rounding and that 1e-12. Orders
+        nu >= 1.
+        """
+        h = self.x[1:] - self.x[:-1]
+        hk = h[:, None] ** np.arange(self.c.shape[1])  # (m, n + 1)
+        best, parts = 1.0, []
+        for nu, limit in limits.items():
+            dc = self.derivative_coefficients(nu)  # (m, d + 1, D)
+            d1 = dc.shape[1]
+            unit = dc * hk[:, :d1, None]  # on [0, 1]
+            limit = np.asarray(limit, dtype=float)
+            if limit.shape != (dc.shape[2],):
+                limit = np.broadcast_to(limit, (dc.shape[2],))
+            ratio = _hull(unit) / limit  # (m, D), >= the true ratio
+            p, a = (ratio > 1.0).nonzero()  # (piece, axis) pairs whose bound is over the limit
+            if len(p) == 0:
+                continue
+            found = np.abs(unit[p, :, a] @ _probe_powers(d1)).max(axis=1) / limit[a]  # 9 points
+            best = max(best, float(found.max()) ** (1.0 / nu))
+            if d1 > 2:  # else the peaks are at the ends, among the points
+                parts.append((nu, dc, p, a, ratio[p, a], limit[a]))
+        # the critical points of the pairs that could still beat it, for all the orders in one
+        # batch of companion matrices: a lower degree p^(nu + 1) (in tau in [0, h]) is raised to
+        # the highest by factors (tau + 2 h), whose root is outside the piece (and ignored)
+        rows = []
+        for nu, dc, p, a, bound, lim in parts:
+            i = (bound > best**nu * (1 + 1e-12)).nonzero()[0]
+            if len(i):
+                p, a = p[i], a[i]
+                crit = self.c[p, nu + 1 :, a] * _factors(self.degree, nu + 1)  # p^(nu + 1)
+                rows.append((nu, dc[p, :, a], crit, p, lim[i]))
+        if not rows:
+            return best
+        width = max(r[2].shape[1] for r in rows)
+        crit = []
+        for _, _, cr, p, _ in rows:
+            for _ in range(width - cr.shape[1]):
+                up = np.zeros((len(p), cr.shape[1] + 1))
+                up[:, 1:] = cr
+                up[:, :-1] += (2.0 * h[p])[:, None] * cr
+                cr = up
+            crit.append(cr)
+        pieces = np.concatenate([r[3] for r in rows])
+        roots = _unit_roots(np.concatenate(crit)[:, :, None], h[pieces])[:, 0, :]  # (K, r)
+        powers = np.where(np.isnan(roots), 0.0, roots)[..., None] ** np.arange(width + 1)
+        k = 0
+        for nu, dc, _, p, lim in rows:
+            r = slice(k, k + len(p))
+            values = np.abs(np.einsum("krj,kj->kr", powers[r, :, : dc.shape[1]], dc))
+            values = np.where(np.isnan(roots[r]), -np.inf, values).max(axis=1)
+            best = max(best, float((values / lim).max()) ** (1.0 / nu))
+            k += len(p)
+        return best
+
     def jumps(self, nu: int, *, rest_outside: bool = True, rtol: float = 1e-9) -> np.ndarray:
         """Times (with axis) where p^(nu) is discontinuous: interior breakpoints and, with
         ``rest_outside``, the two ends against a motion at rest before and after (nu >= 1).
@@ -373,6 +435,21 @@ def _to_bernstein(unit: np.ndarray) -> np.ndarray:
     """Bernstein coefficients (m, d + 1, D) of polynomials on [0, 1] given by their power
     coefficients ``unit`` (m, d + 1, D): one matrix product (their hull bounds each piece)."""
     return np.matmul(_bernstein(unit.shape[1] - 1).T, unit)
+
+
+def _hull(unit: np.ndarray) -> np.ndarray:
+    """max |Bernstein coefficient| (m, D) of polynomials on [0, 1] given by their power
+    coefficients ``unit`` (m, d + 1, D): a bound of each on [0, 1]. One matrix product per
+    block of (piece, axis) columns, each within ``EVAL_BUDGET`` (one BLAS thread), rather than
+    m small ones."""
+    m, d1, D = unit.shape
+    cols = unit.transpose(1, 0, 2).reshape(d1, m * D)
+    M = _bernstein(d1 - 1).T
+    out = np.empty(m * D)
+    step = max(1, EVAL_BUDGET // (d1 * d1))
+    for a in range(0, m * D, step):
+        out[a : a + step] = np.abs(M @ cols[:, a : a + step]).max(axis=0)
+    return out.reshape(m, D)
 
 
 @cache
@@ -450,16 +527,16 @@ def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
     m, d1, D = coef.shape
     d = d1 - 1
     scaled = coef * (h[:, None, None] ** np.arange(d1)[None, :, None])  # on [0, 1]
-    b = np.moveaxis(scaled, 1, -1).reshape(-1, d1)  # (m * D, d + 1)
+    b = scaled.transpose(0, 2, 1).reshape(-1, d1)  # (m * D, d + 1)
     out = np.full((m * D, d), np.nan)
-    size = np.abs(b).max(axis=1)
-    significant = np.abs(b) > 1e-13 * size[:, None]
-    deg = np.where(significant.any(axis=1), d1 - 1 - np.argmax(significant[:, ::-1], axis=1), 0)
-    rows = np.nonzero(deg == 1)[0]
+    ab = np.abs(b)
+    significant = ab > 1e-13 * ab.max(axis=1)[:, None]
+    deg = np.where(significant.any(axis=1), d1 - 1 - significant[:, ::-1].argmax(axis=1), 0)
+    rows = (deg == 1).nonzero()[0]
     if len(rows):  # linear: one root
         x = -b[rows, 0] / b[rows, 1]
         out[rows, 0] = np.where((x >= 0) & (x <= 1), x, np.nan)
-    rows = np.nonzero(deg == 2)[0]
+    rows = (deg == 2).nonzero()[0]
     if len(rows) and d >= 2:  # quadratic: the numerically stable formula
         a0, a1, a2 = b[rows, 0], b[rows, 1], b[rows, 2]
         disc = a1 * a1 - 4 * a2 * a0
@@ -470,26 +547,28 @@ def _unit_roots(coef: np.ndarray, h: np.ndarray) -> np.ndarray:
         for j, r in enumerate((r1, r2)):
             out[rows, j] = np.where((disc >= 0) & (r >= 0) & (r <= 1), r, np.nan)
     for g in range(3, d + 1):
-        rows = np.nonzero(deg == g)[0]
+        rows = (deg == g).nonzero()[0]
         if len(rows) == 0:
             continue
         a = b[rows, : g + 1]
         comp = np.zeros((len(rows), g, g))
         comp[:, 0, :] = -a[:, g - 1 :: -1] / a[:, g : g + 1]
-        if g > 1:
-            comp[:, np.arange(1, g), np.arange(g - 1)] = 1.0
+        if g > 1:  # the subdiagonal, (i, i - 1), flattened
+            comp.reshape(len(rows), g * g)[:, g :: g + 1] = 1.0
         r = np.linalg.eigvals(comp)
         real = np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r.real))
         x = np.where(real & (r.real >= -1e-12) & (r.real <= 1 + 1e-12), r.real, np.nan)
-        x = np.clip(x, 0.0, 1.0)
+        x = x.clip(0.0, 1.0)
         # polish with two Newton steps on the original polynomial
+        k, da = np.arange(g + 1), a[:, 1:] * np.arange(1, g + 1)
         for _ in range(2):
-            xs = np.nan_to_num(x)
-            pw = xs[..., None] ** np.arange(g + 1)
+            nan = np.isnan(x)  # x is in [0, 1] or NaN
+            xs = np.where(nan, 0.0, x)
+            pw = xs[..., None] ** k
             f = np.einsum("rjk,rk->rj", pw, a)
-            da = a[:, 1:] * np.arange(1, g + 1)
             fp = np.einsum("rjk,rk->rj", pw[..., :g], da)
-            step = np.where(np.abs(fp) > 1e-300, f / np.where(fp == 0, 1, fp), 0.0)
-            x = np.where(np.isnan(x), np.nan, np.clip(xs - step, 0.0, 1.0))
+            with np.errstate(divide="ignore", invalid="ignore"):  # (where fp is not used)
+                step = np.where(np.abs(fp) > 1e-300, f / fp, 0.0)
+            x = np.where(nan, np.nan, (xs - step).clip(0.0, 1.0))
         out[rows, :g] = x
     return out.reshape(m, D, d) * h[:, None, None]
