@@ -431,37 +431,78 @@ def ik_jets(arm, P: np.ndarray, pitch: float, roll: float, branches=(0, 1, 2, 3)
     L = l4 + l5
     cp, sp = math.cos(pitch), math.sin(pitch)
     px, py, pz = P[..., 0], P[..., 1], P[..., 2]
-    rho2 = J.mul(px, px) + J.mul(py, py)
     K = len(P) - 1
+    rest = px.shape[1:]
+    # several jets at once side by side on axis 1, (K + 1, C, n ...): each component's values
+    # stay contiguous (numpy is slow on a short last axis)
+    xy = np.empty((K + 1, 2) + rest)
+    xy[:, 0], xy[:, 1] = px, py
+    xy2 = J.mul(xy, xy)
+    rho2 = xy2[:, 0] + xy2[:, 1]  # px^2 + py^2
     with np.errstate(invalid="ignore", divide="ignore"):
-        rho = J.sqrt(rho2)
-        r = J.shifted(rho, -L * cp)  # the wrist's radial coordinate along the tool's azimuth
-        s = J.shifted(pz, -(L * sp + l1))
-        c = J.shifted(J.mul(r, r) + J.mul(s, s), -(l2 * l2 + l3 * l3)) / (2 * l2 * l3)
+        rs = np.empty((K + 1, 2) + rest)
+        rs[:, 0], rs[:, 1] = J.sqrt(rho2), pz
+        rs[0, 0] -= L * cp  # r: the wrist's radial coordinate along the tool's azimuth
+        rs[0, 1] -= L * sp + l1  # s: its height above the shoulder
+        r, s = rs[:, 0], rs[:, 1]
+        rs2 = J.mul(rs, rs)
+        d2 = rs2[:, 0] + rs2[:, 1]  # r^2 + s^2: the wrist's squared distance from the shoulder
+        c = J.shifted(d2, -(l2 * l2 + l3 * l3)) / (2 * l2 * l3)
         sin3 = J.sqrt(J.shifted(-J.mul(c, c), 1.0))
-        # acos(c), from q3' = -c' / sin q3: J.acos's own sqrt(1 - c^2) is sin3's lower orders
-        # (a jet's order n depends on orders <= n only: the same numbers)
-        q3 = np.arccos(c) if K == 0 else J._integrate(-J.div(J.diff(c), sin3[:K]), np.arccos(c[0]))
-        # the four angles in one go: azimuth psi, beta, gamma front, gamma back
-        ys = np.stack([py, l3 * sin3, r, -r], axis=-1)
-        xs = np.stack([px, J.shifted(l3 * c, l2), s, s], axis=-1)
-        angles = J.atan2(ys, xs)
-        psi, beta = angles[..., 0], angles[..., 1]
+        # q3 = acos(c) and the angles psi = atan2(py, px) (the azimuth), beta = atan2(l3 sin q3,
+        # l2 + l3 c) and gamma = atan2(r, s) (the back branch's atan2(-r, s) is -gamma, exactly:
+        # every step is odd in r), all in one go, from their rates: q3' = -c' / sin q3 (J.acos's
+        # own sqrt(1 - c^2) is sin3's lower orders: a jet's order n depends on orders <= n only,
+        # the same numbers) and atan2(y, x)' = (x y' - y x') / (x^2 + y^2), whose denominators
+        # are known: rho2, and d2 for both beta and gamma ((l2 + l3 c)^2 + l3^2 (1 - c^2) =
+        # l2^2 + l3^2 + 2 l2 l3 c = d2). B: the three angles' x, their y, then c.
+        B = np.empty((K + 1, 7) + rest)
+        B[:, 0], B[:, 1], B[:, 2] = px, l3 * c, s
+        B[0, 1] += l2
+        B[:, 3], B[:, 4], B[:, 5], B[:, 6] = py, l3 * sin3, r, c
+        xs, ys = B[:, 0:3], B[:, 3:6]
+        if K == 0:
+            q3, angles = np.arccos(c), np.arctan2(ys, xs)
+        else:
+            D = J.diff(B)
+            cross = J.mul(B[:K, :6], np.concatenate([D[:, 3:6], D[:, 0:3]], axis=1))  # x y', y x'
+            num = np.empty((K, 4) + rest)  # the rates' numerators, then denominators
+            np.negative(D[:, 6], out=num[:, 0])
+            np.subtract(cross[:, :3], cross[:, 3:], out=num[:, 1:])
+            den = np.empty((K, 4) + rest)
+            den[:, 0], den[:, 1], den[:, 2], den[:, 3] = sin3[:K], rho2[:K], d2[:K], d2[:K]
+            start = np.empty((4,) + rest)
+            start[0] = np.arccos(c[0])
+            np.arctan2(ys[0], xs[0], out=start[1:])
+            out = J._integrate(J.div(num, den), start)
+            q3, angles = out[:, 0], out[:, 1:]
+        psi, beta = angles[:, 0], angles[:, 1]
+        back, e, phi4 = _branch_constants(tuple(branches), cp, sp)  # every branch at once
+        gamma = angles[:, 2, ..., None] * (1.0 - 2.0 * back)  # a back branch's is -gamma
+        phi2 = gamma - e * beta[..., None]
+        eq3 = e * q3[..., None]
         q = np.empty(P.shape[:2] + (len(branches), 5))
-        for slot, branch in enumerate(branches):
-            back, e = branch // 2, 1.0 - 2.0 * (branch % 2)
-            gamma = angles[..., 2 + back]
-            phi2 = gamma - e * beta
-            phi4 = math.atan2(-cp if back else cp, sp)
-            q[:, :, slot, 0] = psi
-            q[0, :, slot, 0] += math.pi * back
-            q[:, :, slot, 1] = -phi2
-            q[:, :, slot, 2] = e * q3
-            q[:, :, slot, 3] = phi2 + e * q3
-            q[0, :, slot, 3] -= phi4
-            q[:, :, slot, 4] = 0.0
-            q[0, :, slot, 4] = roll - math.pi * back
+        q[..., 0] = psi[..., None]
+        q[0, ..., 0] += math.pi * back
+        q[..., 1] = -phi2
+        q[..., 2] = eq3
+        q[..., 3] = phi2 + eq3
+        q[0, ..., 3] -= phi4
+        q[..., 4] = 0.0
+        q[0, ..., 4] = roll - math.pi * back
     return q, c[..., None], rho2[..., None]
+
+
+@lru_cache(maxsize=64)
+def _branch_constants(branches: tuple, cp: float, sp: float):
+    """Per branch of ``ik_jets`` (axis -1 of each): q1 toward the azimuth (0) or opposite
+    (back, 1), the elbow's sign e, the approach axis's angle phi4 in the arm's plane."""
+    back = np.array([b // 2 for b in branches], dtype=float)
+    e = 1.0 - 2.0 * np.array([b % 2 for b in branches], dtype=float)
+    phi4 = np.array([math.atan2(-cp if b // 2 else cp, sp) for b in branches])
+    for a in (back, e, phi4):
+        a.setflags(write=False)
+    return back, e, phi4
 
 
 def frame_heights(arm, q: np.ndarray, frames=None) -> np.ndarray:

@@ -146,6 +146,8 @@ def path_impulses(cover, robot: dict, arm, k: float = 1.0) -> list[Violation]:
     """Jumps of the joints' velocity (acceleration) at the law's breakpoints and against rest
     at both ends, where the robot's acceleration (jerk) limit is given (times * k)."""
     out = []
+    if robot.get("acc") is None and robot.get("jerk") is None:
+        return out
     order = np.argsort(cover.a, kind="stable")
     a, b = cover.a[order], cover.b[order]
     Fa, Fb = cover.Fa["q"][:, order], cover.Fb["q"][:, order]

@@ -90,18 +90,28 @@ def sqrt(u: np.ndarray) -> np.ndarray:
     return w
 
 
+_ORDERS: dict[tuple[int, int], np.ndarray] = {}
+
+
+def _orders(K: int, ndim: int) -> np.ndarray:
+    """1, 2, ..., K as a column (K, 1, ...) of ``ndim`` axes (kept: jets ask for it often)."""
+    n = _ORDERS.get((K, ndim))
+    if n is None:
+        n = _ORDERS[K, ndim] = np.arange(1, K + 1, dtype=float).reshape((-1,) + (1,) * (ndim - 1))
+        n.setflags(write=False)
+    return n
+
+
 def diff(u: np.ndarray) -> np.ndarray:
     """The jet (one order lower) of the time derivative."""
-    n = np.arange(1, len(u), dtype=float).reshape((-1,) + (1,) * (u.ndim - 1))
-    return u[1:] * n
+    return u[1:] * _orders(len(u) - 1, u.ndim)
 
 
 def _integrate(du: np.ndarray, value) -> np.ndarray:
     """The jet whose derivative is ``du`` and whose value is ``value``."""
-    n = np.arange(1, len(du) + 1, dtype=float).reshape((-1,) + (1,) * (du.ndim - 1))
     out = np.empty((len(du) + 1,) + du.shape[1:])
     out[0] = value
-    out[1:] = du / n
+    np.divide(du, _orders(len(du), du.ndim), out=out[1:])
     return out
 
 

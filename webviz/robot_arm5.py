@@ -25,6 +25,7 @@ import math
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -252,7 +253,7 @@ class _ToolPath:
         self.frames: list[int] = []  # the frames whose height needs the IK (see _certify)
 
     def evaluate(self, t, piece) -> dict:
-        P = self.pp.taylor(t, piece, self.order)
+        P = _tool_jets(self.pp, t, piece, self.order)
         q, c, _ = ik_jets(self.arm, P, self.pitch, self.roll, (self.branch,))
         q = q[:, :, 0]
         out = {"q": q, "c": c}
@@ -260,6 +261,20 @@ class _ToolPath:
             with np.errstate(invalid="ignore", over="ignore"):
                 out["z"] = frame_heights(self.arm, q, self.frames)
         return out
+
+
+def _tool_jets(pp: PiecewisePoly, t, piece, K: int) -> np.ndarray:
+    """``pp.taylor(t, piece, K)``, the tool's jets, the same numbers; for straight pieces at
+    constant speed (the linear law: degree 1) directly, the value and the velocity (every
+    higher coefficient is 0)."""
+    if pp.degree != 1:
+        return pp.taylor(t, piece, K)
+    c = pp.c[piece]  # (n, 2, 3)
+    P = np.zeros((K + 1, len(t), pp.dim))
+    P[0] = c[:, 0] + c[:, 1] * (t - pp.x[piece])[:, None]
+    if K:
+        P[1] = c[:, 1]
+    return P
 
 
 def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
@@ -273,6 +288,8 @@ def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
 
 
 def _on_axis_check(arm, pp: PiecewisePoly) -> None:
+    if pp.degree == 1 and _straight_clear(pp):
+        return  # straight segments (the linear law's), each well clear of the axis
     rho2 = _rho2(pp)
     if rho2.piece_bounds(0)[0].min() > ON_AXIS**2:
         return  # the hulls of the pieces already keep clear of the axis
@@ -292,6 +309,31 @@ def _on_axis_check(arm, pp: PiecewisePoly) -> None:
         raise SingularityError(
             f"the tool crosses the base axis at {where}: {joint} would need unbounded speed"
         )
+
+
+def _straight_clear(pp: PiecewisePoly) -> bool:
+    """Whether the straight pieces of a degree-1 tool path all keep well clear of the base
+    axis (4 ON_AXIS^2 in x^2 + y^2, far beyond rounding): each piece's closest point to it in
+    closed form, the foot of the perpendicular clipped to the piece. Anything closer is left
+    to the exact minimum."""
+    (x0, y0), (vx, vy) = pp.c[:, 0, :2].T, pp.c[:, 1, :2].T
+    v2 = vx * vx + vy * vy
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tau = np.clip(-(x0 * vx + y0 * vy) / v2, 0.0, np.diff(pp.x))
+    tau = np.where(v2 > 0.0, tau, 0.0)  # a piece at rest in x, y: any point is the closest
+    x, y = x0 + vx * tau, y0 + vy * tau
+    return bool((x * x + y * y).min() > 4.0 * ON_AXIS**2)
+
+
+def _straight_above(pp: PiecewisePoly, drop: float) -> bool:
+    """Whether a degree-1 tool path (straight pieces) keeps the tool's z above ``drop`` (m)
+    everywhere, with room to spare (1e-12 m, far beyond rounding): a straight piece is lowest
+    at one of its ends. Anything else (any other law, or closer) is left to the exact check."""
+    if pp.degree != 1:
+        return False
+    z0 = pp.c[:, 0, 2]
+    z1 = z0 + pp.c[:, 1, 2] * np.diff(pp.x)
+    return bool(min(z0.min(), z1.min()) - drop >= 1e-12)
 
 
 def _point(p) -> str:
@@ -323,7 +365,7 @@ def _candidates(arm, pp, pitches, roll, q_ref, failure: list):
                 failure.append((float(t[np.argmin(reach)]), pitch, "out of reach"))
             continue
         # continuous angles: np.unwrap adds nothing when no step reaches pi (the usual case)
-        angles = np.unwrap(q, axis=0) if np.abs(np.diff(q, axis=0)).max() >= np.pi else q
+        angles = np.unwrap(q, axis=0) if np.abs(q[1:] - q[:-1]).max() >= np.pi else q
         start = angles[:1]
         angles = angles + 2 * np.pi * np.round(
             ((start - lo) % (2 * np.pi) + lo - start) / (2 * np.pi)
@@ -412,6 +454,14 @@ class TaskJoints:
     offsets: dict  # frames rigid with the tool: index -> height below the tool
     robot: dict
 
+    @cached_property
+    def _spread(self) -> np.ndarray:
+        """How far each joint moves at most within each interval of the cover: its model's
+        range, and the model's error on either side (the position check's)."""
+        md = self.results["position"].model
+        with np.errstate(invalid="ignore"):
+            return md["pmax"] - md["pmin"] + 2.0 * md["R"]
+
     @property
     def ranged(self) -> bool:
         """Whether the joints leave their range somewhere."""
@@ -444,7 +494,8 @@ class TaskJoints:
                         "m",
                     )
                 )
-        if self.offsets:  # the frames rigid with the tool: the tool's z, shifted: exact
+        if self.offsets and not _straight_above(pp, max(self.offsets.values())):
+            # the frames rigid with the tool: the tool's z, shifted: exact
             rigid = list(self.offsets)
             c = np.repeat(pp.c[:, :, 2:3], len(rigid), axis=2)
             c[:, 0, :] -= [self.offsets[i] for i in rigid]
@@ -492,11 +543,11 @@ class TaskJoints:
         pp = path.pp
         ts = t / k
         piece = np.clip(np.searchsorted(pp.x, ts, side="right") - 1, 0, len(pp.x) - 2)
-        P = pp.taylor(ts, piece, 3)
+        P = _tool_jets(pp, ts, piece, 3)
         q, _, _ = ik_jets(path.arm, P, path.pitch, path.roll, (path.branch,))
         q = q[:, :, 0]  # (4, n, dof)
         d = jets.derivatives(q)
-        q0 = self.cover.continuous_at("q", ts, d[0])
+        q0 = self.cover.continuous_at("q", ts, d[0], self._spread)
         return q0, d[1] / k, d[2] / k**2, d[3] / k**3
 
 

@@ -273,14 +273,14 @@ class Cover:
         self.m = t[:, 1::2].ravel()
         self.b = t[:, 2::2].ravel()
         self.piece = np.repeat(keep, n0)
-        self.Fa, self.Fm, self.Fb = {}, {}, {}
-        for key, arr in F.items():  # each its own array (``unwrap`` writes into them)
+        # key -> jets (3, K + 1, intervals, C) at each interval's start, middle and end
+        self.F: dict[str, np.ndarray] = {}
+        for key, arr in F.items():
             arr = arr.reshape(arr.shape[0], m, 2 * n0 + 1, arr.shape[-1])
-            for F_, part in ((self.Fa, arr[:, :, 0:-1:2]), (self.Fm, arr[:, :, 1::2])):
-                F_[key] = np.ascontiguousarray(part.reshape(arr.shape[0], -1, arr.shape[-1]))
-            self.Fb[key] = np.ascontiguousarray(
-                arr[:, :, 2::2].reshape(arr.shape[0], -1, arr.shape[-1])
-            )
+            nodes = np.empty((3, arr.shape[0], m * n0, arr.shape[-1]))
+            for s, part in enumerate((arr[:, :, 0:-1:2], arr[:, :, 1::2], arr[:, :, 2::2])):
+                nodes[s] = part.reshape(arr.shape[0], -1, arr.shape[-1])
+            self.F[key] = nodes
         self.continuous: dict[str, np.ndarray] = {}  # key -> angle mask, once unwrapped
         self._cache: dict[str, dict] = {}  # check name -> each settled interval's model
         self.unresolved = np.zeros(len(self.a), dtype=bool)
@@ -290,87 +290,123 @@ class Cover:
     def size(self) -> int:
         return len(self.a)
 
+    @property
+    def Fa(self) -> dict:
+        """key -> jets (K + 1, intervals, C) at each interval's start (views)."""
+        return {key: F[0] for key, F in self.F.items()}
+
+    @property
+    def Fm(self) -> dict:
+        """key -> jets at each interval's middle (views)."""
+        return {key: F[1] for key, F in self.F.items()}
+
+    @property
+    def Fb(self) -> dict:
+        """key -> jets at each interval's end (views)."""
+        return {key: F[2] for key, F in self.F.items()}
+
     # -- the models ---------------------------------------------------------------------
 
-    def _rows(self, checks, idx):
-        """Stack every check's components: Taylor coefficients at the middle (N + 2, n, R),
-        values/slopes at the ends, the order N + 1 coefficients at the three nodes."""
-        if len(idx) == self.size:
-            idx = slice(None)  # every interval: a view, not a copy
-        gm, ga, gb = [], [], []
+    def _rows(self, checks, idx) -> np.ndarray:
+        """Every check's components side by side: Taylor coefficients (3, N + 2, n, R) of the
+        function each differentiates, at the start, the middle and the end of intervals ``idx``
+        (the middle's for the model, the ends' to test it, the order N + 1 ones of all three
+        for its remainder)."""
+        n, idx = len(idx), _run(idx)
+        out = np.empty((3, ORDERS, n, sum(len(c.lo) for c in checks)))
+        gathered = {}  # key -> its jets on these intervals, gathered once
+        start = 0
         for c in checks:
-            nu = c.nu
-            f = _shift_factors(nu)[:, None, None]
-            gm.append(self.Fm[c.key][nu : nu + ORDERS, idx] * f)
-            ga.append(self.Fa[c.key][nu : nu + ORDERS, idx] * f)
-            gb.append(self.Fb[c.key][nu : nu + ORDERS, idx] * f)
-        if len(checks) == 1:
-            return gm[0], ga[0], gb[0]
-        return np.concatenate(gm, axis=2), np.concatenate(ga, axis=2), np.concatenate(gb, axis=2)
+            G = gathered.get(c.key)
+            if G is None:
+                G = gathered[c.key] = self.F[c.key][:, :, idx]
+            cols = slice(start, start + len(c.lo))
+            start += len(c.lo)
+            part = G[:, c.nu : c.nu + ORDERS]
+            if c.nu:  # (for nu = 0 the factors are 1)
+                part = part * _shift_factors(c.nu)[:, None, None]
+            # (made whole, then copied into its columns: numpy is much slower multiplying
+            # into a few columns of a wider array than copying there)
+            out[:, :, :, cols] = part
+        return out
 
     def _bounds(self, checks):
         lo = np.concatenate([c.lo for c in checks])
         hi = np.concatenate([c.hi for c in checks])
         tol = RTOL * np.concatenate([c.scale for c in checks])
-        peak = np.concatenate([np.full(len(c.lo), c.peak) for c in checks])
-        fatal = np.concatenate([np.full(len(c.lo), c.fatal) for c in checks])
+        sizes = [len(c.lo) for c in checks]
+        peak = np.repeat(np.array([c.peak for c in checks], bool), sizes)
+        fatal = np.repeat(np.array([c.fatal for c in checks], bool), sizes)
         angle = np.concatenate(
             [c.angle if c.angle is not None else np.zeros(len(c.lo), bool) for c in checks]
         )
-        group = np.concatenate([np.full(len(c.lo), i) for i, c in enumerate(checks)])
+        group = np.repeat(np.arange(len(checks)), sizes)
         return lo, hi, tol, peak, fatal, angle, group
 
-    def _model(self, gm, ga, gb, r, angle, tol, decide=True, bounded=None):
-        """The cubic Taylor model around each middle: its extremes on the interval, and R, a
-        bound on its error there: the remainder estimated from the order N + 1 coefficients,
-        or what the model misses at the ends if that is more (rounding in the jets near a
-        singular configuration can dominate). ``ok``: the model explains the ends (within R
-        and 1e-9 of the function's size, or within a quarter of the tolerance, or the
-        interval is shorter than 1e-7 of the motion: then the miss is rounding, and in R);
-        ``converging``: well inside its radius of convergence."""
+    def _model(self, G, r, angle, tol, decide=True, bounded=None):
+        """The cubic Taylor model around each middle (``G``: ``_rows``): its extremes on the
+        interval, and R, a bound on its error there: the remainder estimated from the order
+        N + 1 coefficients, or what the model misses at the ends if that is more (rounding in
+        the jets near a singular configuration can dominate). ``ok``: the model explains the
+        ends (within R and 1e-9 of the function's size, or within a quarter of the tolerance,
+        or the interval is shorter than 1e-7 of the motion: then the miss is rounding, and in
+        R); ``converging``: well inside its radius of convergence. ``angle``: the components that
+        are angles (None: none); ``bounded``: those whose extremes are wanted (None: all). Call
+        it ignoring invalid, divide and overflow (``_QUIET``): a singular point's jets are not
+        finite."""
+        ga, gm, gb = G
         g0, g1, g2, g3 = gm[0], gm[1], gm[2], gm[3]
-        M = np.maximum(np.maximum(np.abs(gm[N + 1]), np.abs(ga[N + 1])), np.abs(gb[N + 1]))
-        r = r[:, None]
-        R = SIGMA * M * r ** (N + 1)
-        r2, r3 = r * r, r * r * r
-        ea = g0 - g1 * r + g2 * r2 - g3 * r3 - ga[0]
-        eb = g0 + g1 * r + g2 * r2 + g3 * r3 - gb[0]
-        if angle.any():
-            ea = np.where(angle, _wrap(ea), ea)
-            eb = np.where(angle, _wrap(eb), eb)
-        da = (g1 - 2 * g2 * r + 3 * g3 * r2 - ga[1]) * r  # slope misses, as value errors
-        db = (g1 + 2 * g2 * r + 3 * g3 * r2 - gb[1]) * r
-        miss = np.maximum(
-            np.maximum(np.abs(ea), np.abs(eb)), np.maximum(np.abs(da), np.abs(db)) / (N + 1)
-        )
-        with np.errstate(invalid="ignore"):
-            R_eff = np.fmax(R, miss)
-        if bounded is None or bounded.all():
-            pmax, tmax, pmin, tmin = _cubic_extrema(g0, g1, g2, g3, r)
+        A = np.abs(G)  # |g_k| at the three nodes
+        top = A[:, N + 1]  # |order N + 1|
+        M = np.maximum(np.maximum(top[1], top[0]), top[2])
+        # the half-widths and their powers, one per value: numpy is much faster on arrays of
+        # one shape than broadcasting a column over a short last axis
+        powers = np.empty((4,) + g0.shape)
+        powers[0], powers[3] = r[:, None], (r ** (N + 1))[:, None]
+        np.multiply(powers[0], powers[0], out=powers[1])
+        np.multiply(powers[1], powers[0], out=powers[2])
+        r, r2, r3, rn = powers
+        R = SIGMA * M * rn
+        u1, u2, u3 = g1 * r, g2 * r2, g3 * r3  # the model's terms at t = r
+        v2, v3 = 2 * g2 * r, 3 * g3 * r2  # and its slope's
+        ends = np.empty((4,) + g0.shape)  # what it misses at the start and the end: values,
+        np.subtract(g0 - u1 + u2 - u3, ga[0], out=ends[0])  # then slopes (as value errors)
+        np.subtract(g0 + u1 + u2 + u3, gb[0], out=ends[1])
+        if angle is not None:  # an angle's miss is to the nearest full turn (before unwrap)
+            e = ends[:2]
+            ends[:2] = np.where(angle, e - _TURN * np.rint(e / _TURN), e)
+        np.multiply(g1 - v2 + v3 - ga[1], r, out=ends[2])
+        np.multiply(g1 + v2 + v3 - gb[1], r, out=ends[3])
+        np.abs(ends, out=ends)
+        miss = np.maximum(np.maximum(ends[0], ends[1]), np.maximum(ends[2], ends[3]) / (N + 1))
+        # what is kept of the model, in one block: R, pmax, tmax, pmin, tmin, the three nodes
+        block = np.empty((_KEPT,) + g0.shape)
+        np.fmax(R, miss, out=block[0])
+        if bounded is None:
+            _cubic_extrema(g0, g1, g2, g3, r, out=block[1:5])
         else:  # rows with no bound and no peak wanted need no extremes: their values stand in
             cols = np.nonzero(bounded)[0]
-            pmax, pmin = g0.copy(), g0.copy()
-            tmax, tmin = np.zeros_like(g0), np.zeros_like(g0)
+            block[1], block[3] = g0, g0
+            block[2], block[4] = 0.0, 0.0
             if len(cols):
-                ext = _cubic_extrema(g0[:, cols], g1[:, cols], g2[:, cols], g3[:, cols], r)
-                pmax[:, cols], tmax[:, cols], pmin[:, cols], tmin[:, cols] = ext
-        out = dict(
-            R=R_eff, pmax=pmax, tmax=tmax, pmin=pmin, tmin=tmin, nodes=np.stack([ga[0], g0, gb[0]])
-        )
+                ext = _cubic_extrema(*(g[:, cols] for g in (g0, g1, g2, g3, r)))
+                block[1:5, :, cols] = ext
+        block[len(_MODEL) :] = G[:, 0]
+        out = _model_views(block)
+        out["block"] = block
         if not decide:
             return out
-        size = np.abs(g0) + np.abs(g1) * r + np.abs(g2) * r2 + np.abs(g3) * r3
-        with np.errstate(invalid="ignore"):
-            # (the jets themselves carry rounding, 1e-11 relative seen at extreme scales)
-            consistent = (
-                (miss <= R + 1e-9 * size + 1e-300) | (miss <= 0.25 * tol) | (r <= self.short)
-            )  # so short, what it misses is rounding (in R)
-            # radius of convergence, from the growth of the coefficients at the three nodes:
-            # r <= rho / 2 with rho = (size / |g_(N+1)|)^(1 / (N + 1))
-            converging = np.ones(g0.shape, dtype=bool)
-            for g in (gm, ga, gb):
-                s_ = np.abs(g[0]) + np.abs(g[1]) * r + np.abs(g[2]) * r2 + np.abs(g[3]) * r3
-                converging &= 2.0 ** (N + 1) * np.abs(g[N + 1]) * r ** (N + 1) <= s_
+        # the function's size at each node: |g_0| + |g_1| r + |g_2| r^2 + |g_3| r^3
+        S = A[:, 0] + A[:, 1] * r + A[:, 2] * r2 + A[:, 3] * r3
+        R_eff, pmax, pmin = block[0], block[1], block[3]
+        # (the jets themselves carry rounding, 1e-11 relative seen at extreme scales)
+        consistent = (
+            (miss <= R + 1e-9 * S[1] + 1e-300) | (miss <= 0.25 * tol) | (r <= self.short)
+        )  # so short, what it misses is rounding (in R)
+        # radius of convergence, from the growth of the coefficients at the three nodes:
+        # r <= rho / 2 with rho = (size / |g_(N+1)|)^(1 / (N + 1))
+        growth = 2.0 ** (N + 1) * top * rn <= S
+        converging = growth[0] & growth[1] & growth[2]
         finite = np.isfinite(pmax) & np.isfinite(pmin) & np.isfinite(R_eff)
         out.update(ok=consistent & finite, converging=converging)
         return out
@@ -384,56 +420,71 @@ class Cover:
         lo, hi, tol, peak, fatal, angle, group = self._bounds(checks)
         scale = tol / RTOL
         bounded = np.isfinite(lo) | np.isfinite(hi) | peak
+        hi_t, lo_t = hi + tol, lo - tol
+        any_peak, any_angle = bool(peak.any()), bool(angle.any())
+        angles, wanted = (angle if any_angle else None), (None if bounded.all() else bounded)
+        fatal_cols = np.nonzero(fatal)[0]
+        sizes = [len(c.lo) for c in checks]
+        starts = np.cumsum([0] + sizes[:-1]) if min(sizes) else None  # each check's first column
         PL = np.zeros(len(lo))  # best lower bound of each component's peak |value|
         worst_hi = np.zeros(len(lo))  # each component's largest excess seen at a node
         worst_lo = np.zeros(len(lo))
         todo = np.nonzero(~self.fatal)[0]
         while len(todo):
-            gm, ga, gb = self._rows(checks, todo)
-            r = 0.5 * (self.b[todo] - self.a[todo])
-            md = self._model(gm, ga, gb, r, angle, tol, bounded=bounded)
-            nodes = md["nodes"]
-            if peak.any():
-                here = np.fmax.reduce(np.abs(nodes).reshape(-1, nodes.shape[-1]), axis=0)
-                PL = np.fmax(PL, here)
-                ratio = PL / scale
-                best = np.zeros(len(checks))  # each check's largest peak, as a share
-                np.maximum.at(best, group, np.where(peak, ratio, 0.0))
-                best = best[group]
-            R, pmax, pmin = md["R"], md["pmax"], md["pmin"]
-            with np.errstate(invalid="ignore"):
+            G = self._rows(checks, todo)
+            rows = _run(todo)
+            r = 0.5 * (self.b[rows] - self.a[rows])
+            with np.errstate(**_QUIET):
+                md = self._model(G, r, angles, tol, bounded=wanted)
+                nodes = md["nodes"]
+                top = np.fmax(np.fmax(nodes[0], nodes[1]), nodes[2])
+                bottom = np.fmin(np.fmin(nodes[0], nodes[1]), nodes[2])
+                if any_peak:
+                    here = np.fmax.reduce(np.abs(nodes).reshape(-1, nodes.shape[-1]), axis=0)
+                    PL = np.fmax(PL, here)
+                    ratio = PL / scale
+                    shares = np.where(peak, ratio, 0.0)  # each check's largest peak, as a share
+                    if starts is None:
+                        best = np.zeros(len(checks))
+                        np.maximum.at(best, group, shares)
+                    else:
+                        best = np.maximum.reduceat(shares, starts)  # (shares >= 0)
+                    best = best[group]
+                R, pmax, pmin = md["R"], md["pmax"], md["pmin"]
+                # the bounds and which intervals are short, one per value (numpy is much
+                # faster on arrays of one shape than broadcasting over a short last axis)
+                his, los, short = np.empty(R.shape), np.empty(R.shape), np.empty(R.shape, bool)
+                his[...], los[...], short[...] = hi_t, lo_t, (r <= self.short)[:, None]
                 # an interval shorter than 1e-7 of the motion is settled as it is: its model's
                 # uncertainty is rounding (1e-9 relative and more at extreme scales), which
                 # more cuts cannot reduce; only a non-finite model (a singular point) is cut on
-                precise = (R <= tol) | (r <= self.short)[:, None]
+                precise = (R <= tol) | short
                 need = ~md["ok"] | ~(md["converging"] | precise)
-                above_true = np.fmax(np.fmax(nodes[0], nodes[1]), nodes[2]) > hi + tol
-                below_true = np.fmin(np.fmin(nodes[0], nodes[1]), nodes[2]) < lo - tol
-                safe_hi = pmax + R <= hi + tol
-                out_hi = pmin - R > hi + tol
-                safe_lo = pmin - R >= lo - tol
-                out_lo = pmax + R < lo - tol
-                need |= ~(safe_hi | out_hi | precise)
-                need |= ~(safe_lo | out_lo | precise)
+                # a fatal check's definite excess at a node settles the whole motion
+                fc = fatal_cols
+                beyond = (top[:, fc] > hi_t[fc]) | (bottom[:, fc] < lo_t[fc])
+                upper, lower = pmax + R, pmin - R
+                need |= ~((upper <= his) | (lower > his) | precise)  # safe, out or precise
+                need |= ~((lower >= los) | (upper < los) | precise)
                 # where a limit breaks, its worst excess is located to EXCESS_RTOL
-                top = np.fmax(np.fmax(nodes[0], nodes[1]), nodes[2])
-                bottom = np.fmin(np.fmin(nodes[0], nodes[1]), nodes[2])
                 worst_hi = np.fmax(worst_hi, np.fmax.reduce(top - hi, axis=0))
                 worst_lo = np.fmax(worst_lo, np.fmax.reduce(lo - bottom, axis=0))
-                coarse = ~(r <= self.short)[:, None] & ~fatal
-                need |= (
-                    coarse
-                    & (worst_hi > tol)
-                    & (pmax + R - hi > worst_hi * (1 + EXCESS_RTOL))
-                    & (R > 0.5 * EXCESS_RTOL * worst_hi)
-                )
-                need |= (
-                    coarse
-                    & (worst_lo > tol)
-                    & (lo - pmin + R > worst_lo * (1 + EXCESS_RTOL))
-                    & (R > 0.5 * EXCESS_RTOL * worst_lo)
-                )
-                if peak.any():
+                broken_hi, broken_lo = worst_hi > tol, worst_lo > tol
+                if (broken_hi | broken_lo).any():
+                    coarse = ~short & ~fatal
+                    need |= (
+                        coarse
+                        & broken_hi
+                        & (upper - hi > worst_hi * (1 + EXCESS_RTOL))
+                        & (R > 0.5 * EXCESS_RTOL * worst_hi)
+                    )
+                    need |= (
+                        coarse
+                        & broken_lo
+                        & (lo - pmin + R > worst_lo * (1 + EXCESS_RTOL))
+                        & (R > 0.5 * EXCESS_RTOL * worst_lo)
+                    )
+                if any_peak:
                     top = np.maximum(np.abs(pmax), np.abs(pmin)) + R
                     each = (top > PL * (1 + PEAK_RTOL_EACH)) & (
                         R > 0.5 * PEAK_RTOL_EACH * np.maximum(PL, scale)
@@ -442,13 +493,13 @@ class Cover:
                     most = (share > best * (1 + PEAK_RTOL)) & (
                         R / scale > 0.5 * PEAK_RTOL * np.maximum(best, 1.0)
                     )
-                    need |= (each | most) & peak & ~(r <= self.short)[:, None]
-                if angle.any():
+                    need |= (each | most) & peak & ~short
+                if any_angle:
                     need |= angle & ~(R <= math.pi / 4)
-            dead = ((above_true | below_true) & fatal).any(axis=1)
+            dead = beyond.any(axis=1)
             self.fatal[todo[dead]] = True
             split = need.any(axis=1) & ~dead
-            self._remember(checks, todo[~split], gm, md, ~split)
+            self._remember(checks, rows, todo[~split], G[1], md)
             tiny_r = r <= self.min_r
             self.unresolved[todo[split & tiny_r]] = True
             split &= ~tiny_r
@@ -475,77 +526,75 @@ class Cover:
         frac = np.arange(2 * k + 1) / (2 * k)  # nodes of the parts: ends (even), middles (odd)
         t = a[:, None] + h[:, None] * frac[None, :]
         t[:, 0], t[:, k], t[:, -1] = a, m, b
-        new = [j for j in range(1, 2 * k) if j != k]  # nodes not known yet
+        # the nodes not known yet: the parts' middles (odd j), then their inner ends (even j
+        # but the parent's middle j = k)
+        new = [*range(1, 2 * k, 2), *(j for j in range(2, 2 * k, 2) if j != k)]
         n = len(idx)
         F = self.evaluate(t[:, new].T.ravel(), np.tile(piece, len(new)))
         for key, mask in self.continuous.items():  # new nodes continue their parent's angles
             raw = F[key][0]
-            tau = (t[:, new] - m[:, None]).T.reshape(-1, 1)
-            g = self.Fm[key][:, np.tile(idx, len(new))]
+            tau = np.empty(raw.shape)  # one per value (faster than a broadcast column)
+            tau[...] = (t[:, new] - m[:, None]).T.reshape(-1, 1)
+            g = self.F[key][1][:, np.tile(idx, len(new))]
             pred = g[0] + tau * (g[1] + tau * (g[2] + tau * (g[3] + tau * g[4])))
-            fixed = raw + 2 * math.pi * np.round((pred - raw) / (2 * math.pi))
+            fixed = raw + 2 * math.pi * np.rint((pred - raw) / (2 * math.pi))
             F[key][0] = np.where(mask, fixed, raw)
         keep = np.ones(self.size, dtype=bool)
         keep[idx] = False
-        start = int(keep.sum())
-        ends = list(range(0, 2 * k + 1, 2))
-        self.a = np.concatenate([self.a[keep], *(t[:, j] for j in ends[:-1])])
-        self.m = np.concatenate([self.m[keep], *(t[:, j] for j in range(1, 2 * k, 2))])
-        self.b = np.concatenate([self.b[keep], *(t[:, j] for j in ends[1:])])
-        self.piece = np.concatenate([self.piece[keep], *([piece] * k)])
-        slot = {j: i for i, j in enumerate(new)}
+        start = self.size - n  # (idx: distinct intervals)
+        # the parts in order j // 2 (the part), then interval: starts, middles, ends
+        self.a = np.concatenate([self.a[keep], t[:, 0 : 2 * k : 2].T.ravel()])
+        self.m = np.concatenate([self.m[keep], t[:, 1 : 2 * k : 2].T.ravel()])
+        self.b = np.concatenate([self.b[keep], t[:, 2 : 2 * k + 1 : 2].T.ravel()])
+        self.piece = np.concatenate([self.piece[keep], np.tile(piece, k)])
+        inner = [j // 2 for j in range(2, 2 * k, 2) if j != k]  # where the new ends go
         for key in self.keys:
-            Fa, Fm, Fb, got = self.Fa[key], self.Fm[key], self.Fb[key], F[key]
-
-            def node(j, Fa=Fa, Fm=Fm, Fb=Fb, got=got):
-                if j == 0:
-                    return Fa[:, idx]
-                if j == k:
-                    return Fm[:, idx]
-                if j == 2 * k:
-                    return Fb[:, idx]
-                return got[:, slot[j] * n : (slot[j] + 1) * n]
-
-            self.Fa[key] = np.concatenate([Fa[:, keep], *(node(j) for j in ends[:-1])], axis=1)
-            self.Fm[key] = np.concatenate(
-                [Fm[:, keep], *(node(j) for j in range(1, 2 * k, 2))], axis=1
-            )
-            self.Fb[key] = np.concatenate([Fb[:, keep], *(node(j) for j in ends[1:])], axis=1)
+            J, got = self.F[key], F[key]
+            K1, C = J.shape[1], J.shape[3]
+            ends = np.empty((K1, k + 1, n, C))  # every end of the parts, j // 2 in order
+            ends[:, 0], ends[:, k // 2], ends[:, k] = J[0][:, idx], J[1][:, idx], J[2][:, idx]
+            ends[:, inner] = got[:, k * n :].reshape(K1, len(inner), n, C)
+            out = np.empty((3, K1, self.size, C))
+            out[:, :, :start] = J[:, :, keep]
+            out[0, :, start:] = ends[:, :k].reshape(K1, k * n, C)
+            out[1, :, start:] = got[:, : k * n]
+            out[2, :, start:] = ends[:, 1:].reshape(K1, k * n, C)
+            self.F[key] = out
         self.unresolved = np.concatenate([self.unresolved[keep], np.zeros(k * n, bool)])
         self.fatal = np.concatenate([self.fatal[keep], np.zeros(k * n, bool)])
         for entry in self._cache.values():  # the new intervals have no model yet
-            for name, arr in entry.items():
-                axis = 1 if name in ("nodes", "g") else 0
-                pad = np.zeros(arr.shape[:axis] + (k * n,) + arr.shape[axis + 1 :], arr.dtype)
-                entry[name] = np.concatenate([np.compress(keep, arr, axis=axis), pad], axis=axis)
+            block = np.zeros(entry["block"].shape[:1] + (self.size,) + entry["block"].shape[2:])
+            block[:, :start] = np.compress(keep, entry["block"], axis=1)
+            entry["block"] = block
+            entry["valid"] = np.concatenate([entry["valid"][keep], np.zeros(k * n, bool)])
         return np.arange(start, self.size)
 
-    def _remember(self, checks, idx, gm, md, sel) -> None:
-        """Keep the models of the settled intervals ``idx`` (rows ``sel`` of this round)."""
+    def _remember(self, checks, rows, settled, gm, md) -> None:
+        """Keep this round's models (intervals ``rows``; ``gm`` their Taylor coefficients at
+        the middles) per check: one block (``_KEPT`` rows, then g_0 .. g_N), valid for the
+        intervals ``settled`` (the others are cut next: their models go with them)."""
         start = 0
+        kept, g = md["block"], gm[: N + 1]
         for c in checks:
             cols = slice(start, start + len(c.lo))
             start += len(c.lo)
             entry = self._cache.get(c.name)
             if entry is None or entry["valid"].shape[0] != self.size:
-                C = len(c.lo)
                 entry = self._cache[c.name] = {
                     "valid": np.zeros(self.size, bool),
-                    **{f: np.zeros((self.size, C)) for f in ("R", "pmax", "tmax", "pmin", "tmin")},
-                    "nodes": np.zeros((3, self.size, C)),
-                    "g": np.zeros((N + 1, self.size, C)),
+                    "block": np.zeros((_KEPT + N + 1, self.size, len(c.lo))),
                 }
-            entry["valid"][idx] = True
-            for f in ("R", "pmax", "tmax", "pmin", "tmin"):
-                entry[f][idx] = md[f][sel, cols]
-            entry["nodes"][:, idx] = md["nodes"][:, sel, cols]
-            entry["g"][:, idx] = gm[: N + 1][:, sel, cols]
+            entry["valid"][settled] = True
+            block = entry["block"]
+            block[:_KEPT, rows] = kept[:, :, cols]
+            block[_KEPT:, rows] = g[:, :, cols]
 
     def angles_accurate(self, check: Check) -> bool:
         """Whether every interval's model of ``check`` (an angle check) is accurate to pi/4
         already, so that ``unwrap`` may run before any refinement."""
-        gm, ga, gb = self._rows([check], np.arange(self.size))
-        M = np.maximum(np.maximum(np.abs(gm[N + 1]), np.abs(ga[N + 1])), np.abs(gb[N + 1]))
+        order = check.nu + N + 1  # (its coefficients, as ``_rows`` has them)
+        top = np.abs(self.F[check.key][:, order] * _shift_factors(check.nu)[N + 1])
+        M = np.maximum(np.maximum(top[1], top[0]), top[2])
         r = (0.5 * (self.b - self.a))[:, None]
         with np.errstate(invalid="ignore", over="ignore"):
             return bool(np.all(SIGMA * M * r ** (N + 1) <= math.pi / 8))
@@ -561,22 +610,27 @@ class Cover:
         full turn.
         """
         self._sort()
-        Fa, Fm, Fb = self.Fa[key], self.Fm[key], self.Fb[key]
-        r = (0.5 * (self.b - self.a))[:, None]
-        g1, g2, g3 = Fm[1], Fm[2], Fm[3]
-        inc_am = g1 * r - g2 * r * r + g3 * r**3
-        inc_mb = g1 * r + g2 * r * r + g3 * r**3
-        n, C = Fm.shape[1], Fm.shape[2]
-        raw = np.stack([Fa[0], Fm[0], Fb[0]], axis=1).reshape(3 * n, C)
-        inc = np.stack([np.zeros((n, C)), inc_am, inc_mb], axis=1).reshape(3 * n, C)
+        J = self.F[key]
+        n, C = J.shape[2], J.shape[3]
+        half = 0.5 * (self.b - self.a)
+        r, r3 = np.empty((n, C)), np.empty((n, C))  # one per value (faster than a column)
+        r[...], r3[...] = half[:, None], (half**3)[:, None]
+        g1, g2, g3 = J[1, 1], J[1, 2], J[1, 3]
+        u1, u2, u3 = g1 * r, g2 * r * r, g3 * r3
+        inc = np.empty((n, 3, C))  # each node's increment from the previous one: start (none),
+        inc[:, 0] = 0.0  # middle (the model from the start), end (from the middle)
+        inc[:, 1] = u1 - u2 + u3
+        inc[:, 2] = u1 + u2 + u3
+        inc = inc.reshape(3 * n, C)
+        raw = J[:, 0].transpose(1, 0, 2).reshape(3 * n, C)  # start, middle, end, ... in time
         step = np.zeros_like(raw)
-        step[1:] = np.round((raw[:-1] + inc[1:] - raw[1:]) / (2 * math.pi))
+        step[1:] = np.rint((raw[:-1] + inc[1:] - raw[1:]) / (2 * math.pi))
         turns = np.cumsum(step, axis=0)
         cont = raw + 2 * math.pi * turns
         start = cont[0]
         cont += 2 * math.pi * np.round(((start - lo) % (2 * math.pi) + lo - start) / (2 * math.pi))
-        cont = np.where(angle, cont, raw).reshape(n, 3, C)
-        Fa[0], Fm[0], Fb[0] = cont[:, 0], cont[:, 1], cont[:, 2]
+        cont = (cont if angle.all() else np.where(angle, cont, raw)).reshape(n, 3, C)
+        J[:, 0] = cont.transpose(1, 0, 2)
         self.continuous[key] = angle
 
     def _sort(self) -> None:
@@ -589,17 +643,19 @@ class Cover:
             v[order] for v in (self.a, self.m, self.b, self.piece)
         )
         for key in self.keys:
-            self.Fa[key], self.Fm[key], self.Fb[key] = (
-                F[key][:, order] for F in (self.Fa, self.Fm, self.Fb)
-            )
+            self.F[key] = self.F[key][:, :, order]
         self.unresolved, self.fatal = self.unresolved[order], self.fatal[order]
         for entry in self._cache.values():
-            for name, arr in entry.items():
-                entry[name] = arr[:, order] if name in ("nodes", "g") else arr[order]
+            entry["block"], entry["valid"] = entry["block"][:, order], entry["valid"][order]
 
-    def continuous_at(self, key: str, t: np.ndarray, raw: np.ndarray) -> np.ndarray:
+    def continuous_at(
+        self, key: str, t: np.ndarray, raw: np.ndarray, spread: np.ndarray | None = None
+    ) -> np.ndarray:
         """Values ``raw`` (n, C) of ``key`` at times ``t``, moved by whole turns onto the
-        continuous angles of the interval that holds each time."""
+        continuous angles of the interval that holds each time: to those of its model, or
+        of its middle where ``spread`` (intervals (sorted), C), how far each component moves
+        at most within an interval, is below pi / 2 (the middle's value is as good a guide
+        then: within pi of the angle, it picks the same turn)."""
         mask = self.continuous.get(key)
         if mask is None or not mask.any():
             return raw
@@ -609,10 +665,16 @@ class Cover:
             order = np.argsort(self.a, kind="stable")
             a = self.a[order]
             i = order[np.clip(np.searchsorted(a, t, side="right") - 1, 0, len(a) - 1)]
-        tau = (t - self.m[i])[:, None]
-        g = self.Fm[key][:5, i]
+            spread = None
+        if spread is not None and np.all(spread[i] < math.pi / 2):
+            middle = self.F[key][1][0, i]
+            fixed = raw + 2 * math.pi * np.rint((middle - raw) / (2 * math.pi))
+            return fixed if mask.all() else np.where(mask, fixed, raw)
+        g = self.F[key][1][:5, i]
+        tau = np.empty(g.shape[1:])  # one per value (faster than a broadcast column)
+        tau[...] = (t - self.m[i])[:, None]
         pred = g[0] + tau * (g[1] + tau * (g[2] + tau * (g[3] + tau * g[4])))
-        fixed = raw + 2 * math.pi * np.round((pred - raw) / (2 * math.pi))
+        fixed = raw + 2 * math.pi * np.rint((pred - raw) / (2 * math.pi))
         return np.where(mask, fixed, raw)
 
     # -- results --------------------------------------------------------------------------
@@ -629,8 +691,8 @@ class Cover:
                     self.a,
                     self.b,
                     self.m,
-                    e["g"],
-                    {f: e[f] for f in ("R", "pmax", "tmax", "pmin", "tmin", "nodes")},
+                    e["block"][_KEPT:],
+                    _model_views(e["block"]),
                     self.unresolved,
                     self.fatal,
                     c,
@@ -639,10 +701,12 @@ class Cover:
                 for c, e in zip(checks, cached)
             ]
         idx = np.arange(self.size)
-        gm, ga, gb = self._rows(checks, idx)
+        G = self._rows(checks, idx)
         r = 0.5 * (self.b - self.a)
         bounds = self._bounds(checks)
-        md = self._model(gm, ga, gb, r, bounds[5], bounds[2], decide=False)
+        angle = bounds[5] if bounds[5].any() else None
+        with np.errstate(**_QUIET):
+            md = self._model(G, r, angle, bounds[2], decide=False)
         out, start = [], 0
         for c in checks:
             cols = slice(start, start + len(c.lo))
@@ -652,8 +716,8 @@ class Cover:
                     self.a,
                     self.b,
                     self.m,
-                    gm[: N + 1, :, cols],
-                    {k: v[..., cols] for k, v in md.items()},
+                    G[1, : N + 1, :, cols],
+                    _model_views(md["block"][:, :, cols]),
                     self.unresolved,
                     self.fatal,
                     c,
@@ -676,6 +740,7 @@ class Covered:
     fatal: np.ndarray
     check: Check
     T: float
+    _spans: dict = field(default_factory=dict, repr=False)  # scale -> spans, once found
 
     def peak(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(estimate, upper bound, time) of max |value| per component."""
@@ -704,7 +769,14 @@ class Covered:
     def spans(self, scale: float = 1.0) -> list[tuple]:
         """Where the check's function leaves [lo, hi] * scale: (component, t0, t1, t_peak,
         value). (A rate of a path traversed k times slower is the rate / k^nu: its excesses
-        are those beyond the bounds times k^nu.)"""
+        are those beyond the bounds times k^nu.) Found once per scale (a plan asks whether
+        the joints leave their range, then for the violations)."""
+        found = self._spans.get(scale)
+        if found is None:
+            found = self._spans[scale] = self._find_spans(scale)
+        return list(found)
+
+    def _find_spans(self, scale: float) -> list[tuple]:
         c, md = self.check, self.model
         tol = RTOL * c.scale * scale
         out = []
@@ -771,32 +843,70 @@ def _shift_factors(nu: int) -> np.ndarray:
     return f
 
 
-def _wrap(x):
-    return (x + math.pi) % (2 * math.pi) - math.pi
+_TURN = 2 * math.pi
+_QUIET = {"invalid": "ignore", "divide": "ignore", "over": "ignore"}  # a singular point's jets
+# A model block's rows: these, then the values at the three nodes (start, middle, end); the
+# cache of a check's models adds the Taylor coefficients g_0 .. g_N around the middle.
+_MODEL = ("R", "pmax", "tmax", "pmin", "tmin")
+_KEPT = len(_MODEL) + 3
 
 
-def _cubic_extrema(g0, g1, g2, g3, r):
-    """Max and min of g0 + g1 t + g2 t^2 + g3 t^3 on [-r, r], with where (t)."""
-    r = np.broadcast_to(r, g0.shape)
+def _model_views(block: np.ndarray) -> dict:
+    """The model (``Covered.model``) held in the first ``_KEPT`` rows of ``block``."""
+    out = dict(zip(_MODEL, block))
+    out["nodes"] = block[len(_MODEL) : _KEPT]
+    return out
+
+
+def _run(idx: np.ndarray):
+    """Increasing interval indices ``idx`` as a slice when they are one contiguous run (then
+    indexing gives a view, not a copy), else as they are."""
+    if len(idx) and idx[-1] - idx[0] == len(idx) - 1:
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+def _cubic_extrema(g0, g1, g2, g3, r, out=None):
+    """Max and min of g0 + g1 t + g2 t^2 + g3 t^3 on [-r, r] (r: one per value), with where
+    (t): (pmax, tmax, pmin, tmin), written into ``out`` (4, ...) if given. The candidates: both
+    ends and the critical points inside, the first of equal values kept. Call it ignoring
+    invalid, divide and overflow (``_QUIET``)."""
     A, B, C = 3.0 * g3, 2.0 * g2, g1
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        disc = B * B - 4.0 * A * C
-        sq = np.sqrt(np.maximum(disc, 0.0))
-        q = -0.5 * (B + np.where(B >= 0, sq, -sq))
-        linear = np.abs(A) <= 1e-300
-        t1 = np.where(linear, -C / np.where(B == 0, 1.0, B), q / np.where(linear, 1.0, A))
-        t2 = np.where(linear | (q == 0), -r, C / np.where(q == 0, 1.0, q))
-        ok = disc >= 0
-        t1 = np.where(ok & (np.abs(t1) < r) & ~(linear & (B == 0)), t1, -r)
-        t2 = np.where(ok & (np.abs(t2) < r), t2, -r)
-        pmax = tmax = pmin = tmin = None
-        for t in (-r, r, t1, t2):
-            v = g0 + t * (g1 + t * (g2 + t * g3))
-            if pmax is None:
-                pmax, tmax, pmin, tmin = v, t, v, t
-                continue
-            up = v > pmax
-            pmax, tmax = np.where(up, v, pmax), np.where(up, t, tmax)
-            down = v < pmin
-            pmin, tmin = np.where(down, v, pmin), np.where(down, t, tmin)
-    return pmax, tmax, pmin, tmin
+    T = np.empty((4,) + g0.shape)  # the candidates: -r, r, the two critical points
+    disc = B * B - 4.0 * A * C
+    sq = np.sqrt(np.maximum(disc, 0.0))
+    q = -0.5 * (B + np.where(B >= 0, sq, -sq))
+    linear = np.abs(A) <= 1e-300  # no t^3 term: the one critical point -C / B
+    ok = disc >= 0
+    np.negative(r, out=T[0])
+    T[1] = r
+    # (a quotient by 0 is never inside: its inf or NaN fails |t| < r)
+    t1 = np.where(linear, -C / B, q / A)
+    T[2] = np.where(ok & (np.abs(t1) < r) & ~(linear & (B == 0)), t1, T[0])
+    t2 = C / q
+    T[3] = np.where(ok & ~linear & (np.abs(t2) < r), t2, T[0])
+    both = np.empty((2,) + T.shape)  # the values and their negatives: max, then min
+    np.add(g0, T * (g1 + T * (g2 + T * g3)), out=both[0])
+    if out is None:
+        out = np.empty((4,) + g0.shape)
+    V = both[0]
+    if np.isfinite(V).all():  # the first largest and smallest, as a scan would keep
+        np.negative(V, out=both[1])
+        best = both.max(axis=1)
+        first = np.where(
+            both[:, 0] == best,
+            T[0],
+            np.where(both[:, 1] == best, T[1], np.where(both[:, 2] == best, T[2], T[3])),
+        )
+        out[0], out[1], out[3] = best[0], first[0], first[1]
+        np.negative(best[1], out=out[2])
+        return out
+    # a scan, candidate by candidate: a NaN never wins, and a NaN first value stays
+    pmax, tmax, pmin, tmin = V[0], T[0], V[0], T[0]
+    for v, t in zip(V[1:], T[1:]):
+        up = v > pmax
+        pmax, tmax = np.where(up, v, pmax), np.where(up, t, tmax)
+        down = v < pmin
+        pmin, tmin = np.where(down, v, pmin), np.where(down, t, tmin)
+    out[0], out[1], out[2], out[3] = pmax, tmax, pmin, tmin
+    return out
