@@ -97,7 +97,7 @@ def _bench_app(quick: bool) -> dict:
                 f"8 s after: webviz {ready['webviz_freeze_s']:.2f} s, bare viser "
                 f"{ready['bare_freeze_s']:.2f} s"
             )
-            out["edit_to_plots"] = _edit_to_plots(chromium, 2 if quick else 12)
+            out["edit_to_plots"] = _edit_to_plots(chromium, 1 if quick else 4)
             for mode, st in out["edit_to_plots"].items():
                 out["notes"].append(
                     f"edit -> plots in the browser, {mode}: p50 {st['p50'] * 1e3:.0f} ms, "
