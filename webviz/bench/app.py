@@ -41,6 +41,7 @@ def _bench_app(quick: bool) -> dict:
     except ImportError:
         return {"cases": {}, "notes": ["viser is not installed: no app benchmark"]}
     from ..laws import LAWS, METHODS
+    from ..ui.worker import FPS
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     notes = []
@@ -97,7 +98,12 @@ def _bench_app(quick: bool) -> dict:
                 f"8 s after: webviz {ready['webviz_freeze_s']:.2f} s, bare viser "
                 f"{ready['bare_freeze_s']:.2f} s"
             )
-            out["edit_to_plots"] = _edit_to_plots(chromium, 1 if quick else 4)
+            out["edit_to_plots"], out["cursor_per_s"] = _edit_to_plots(chromium, 1 if quick else 4)
+            out["notes"].append(
+                "the plots' time cursor in the browser during playback: "
+                + ", ".join(f"{v:.1f} moves/s ({k} space)" for k, v in out["cursor_per_s"].items())
+                + f" (the server sends {FPS:.0f}/s; goal >= 20)"
+            )
             for mode, st in out["edit_to_plots"].items():
                 out["notes"].append(
                     f"edit -> plots in the browser, {mode}: p50 {st['p50'] * 1e3:.0f} ms, "
@@ -265,6 +271,7 @@ def _edit_to_plots(chromium: str, rounds: int) -> dict:
     app = start(port=0)
     seconds: dict[str, list[float]] = {}
     refused: dict[str, int] = {}
+    cursor: dict[str, float] = {}
     try:
         with sync_playwright() as p:
             browser = _launch(p, chromium)
@@ -291,6 +298,12 @@ def _edit_to_plots(chromium: str, rounds: int) -> dict:
                     if session.state.playing != playing:
                         page.get_by_role("button", name="Pause" if not playing else "Play").click()
                     mode = f"{space} space, {'playing' if playing else 'paused'}"
+                    if playing:  # the plots' time cursor in the page, moves per second
+                        time.sleep(0.5)
+                        moves = "window.__webvizCursorUpdates || 0"
+                        before = page.evaluate(moves)
+                        time.sleep(3.0)
+                        cursor[space] = (page.evaluate(moves) - before) / 3.0
                     progress(f"edit -> plots in the browser: {mode}")
                     times, refused[mode] = seconds.setdefault(mode, []), 0
                     for _ in range(rounds):
@@ -324,7 +337,7 @@ def _edit_to_plots(chromium: str, rounds: int) -> dict:
             "n": len(sec),
             "refused": refused[mode],
         }
-    return out
+    return out, cursor
 
 
 def _compute_latency(session, quick: bool) -> dict:
