@@ -88,17 +88,19 @@ def _bench_app(quick: bool) -> dict:
     chromium = shutil.which("chromium")
     if chromium:
         try:
-            ready = _page_ready(chromium, 2 if quick else 5)
+            ready = _page_ready(chromium, 1 if quick else 5, watch=2.0 if quick else 8.0)
             out["page_ready"] = ready
             out["notes"].append(
                 "page ready in headless chromium, a fresh server per load, medians of "
                 f"{ready['loads']}: webviz {ready['webviz_s']:.2f} s (robot, panels and the "
                 f"four plots drawn) against bare viser {ready['bare_s']:.2f} s (the same URDF's "
                 f"robot drawn): {ready['ratio']:.2f}x (goal <= 1.5x); longest freeze in the "
-                f"8 s after: webviz {ready['webviz_freeze_s']:.2f} s, bare viser "
-                f"{ready['bare_freeze_s']:.2f} s"
+                f"{ready['watch_s']:.0f} s after: webviz {ready['webviz_freeze_s']:.2f} s, "
+                f"bare viser {ready['bare_freeze_s']:.2f} s"
             )
-            out["edit_to_plots"], out["cursor_per_s"] = _edit_to_plots(chromium, 1 if quick else 4)
+            out["edit_to_plots"], out["cursor_per_s"] = _edit_to_plots(
+                chromium, 1 if quick else 4, methods=3 if quick else None
+            )
             out["notes"].append(
                 "the plots' time cursor in the browser during playback: "
                 + ", ".join(f"{v:.1f} moves/s ({k} space)" for k, v in out["cursor_per_s"].items())
@@ -173,11 +175,12 @@ def _bare_viser(arm):
     return f"http://127.0.0.1:{server.get_port()}", server.stop
 
 
-def _page_ready(chromium: str, loads: int) -> dict:
+def _page_ready(chromium: str, loads: int, watch: float = 8.0) -> dict:
     """Page ready, webviz against bare viser with the same URDF, loads alternating, each on a
     fresh server (a user's first tab) in a fresh browser context at 1400x900: seconds from
     navigation to bare viser's robot drawn, and to webviz's robot, panels and four plots (with
-    the first plan's data) drawn; and each page's longest freeze (long task) in the 8 s after."""
+    the first plan's data) drawn; and each page's longest freeze (long task) in the ``watch``
+    seconds after."""
     from playwright.sync_api import sync_playwright
 
     from ..ui.app import start
@@ -209,7 +212,7 @@ def _page_ready(chromium: str, loads: int) -> dict:
                     )
                     m = page.evaluate("window.__webvizReady")
                     ready = max(m["robot"], m.get("panels", 0), m.get("plots", 0))
-                    time.sleep(8.0)
+                    time.sleep(watch)
                     tasks = page.evaluate("window.__webvizLong")
                     times[kind].append(ready / 1e3)
                     steps[kind].append({k: v / 1e3 for k, v in m.items()})
@@ -221,6 +224,7 @@ def _page_ready(chromium: str, loads: int) -> dict:
     bare, ours = float(np.median(times["bare"])), float(np.median(times["webviz"]))
     return {
         "loads": loads,
+        "watch_s": watch,
         "bare_s": bare,
         "webviz_s": ours,
         "ratio": ours / bare,
@@ -256,12 +260,13 @@ _ARM_EDIT = """() => {
 }"""
 
 
-def _edit_to_plots(chromium: str, rounds: int) -> dict:
+def _edit_to_plots(chromium: str, rounds: int, methods: int | None = None) -> tuple:
     """Browser-observed edit -> updated plots: from the input event that picks another method
     (the option's pointerup) to the moment all four charts of the plots panel hold the new
-    plan's data, in the page's own clock. Every method in turn, paused and while playing, in
-    joint and task space; one tab at 1400x900. Edits whose plan is refused (no new data) are
-    left out and counted."""
+    plan's data, in the page's own clock. Every method (or the first ``methods``) in turn,
+    paused and while playing, in joint and task space; one tab at 1400x900. Edits whose plan
+    is refused (no new data) are left out and counted. Also the plots' cursor moves per second
+    while playing. Returns ({mode: p50/p90/max/n/refused}, {space: cursor moves per s})."""
     from playwright.sync_api import sync_playwright
 
     from ..laws import METHODS
@@ -307,7 +312,7 @@ def _edit_to_plots(chromium: str, rounds: int) -> dict:
                     progress(f"edit -> plots in the browser: {mode}")
                     times, refused[mode] = seconds.setdefault(mode, []), 0
                     for _ in range(rounds):
-                        for method in METHODS:
+                        for method in METHODS[:methods]:
                             if method == session.trajectory.method.value:
                                 continue
                             page.evaluate(_ARM_EDIT)
