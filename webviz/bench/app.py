@@ -84,7 +84,7 @@ def _bench_app(quick: bool) -> dict:
         server.stop()
     out = {"cases": cases, "notes": notes + latency.pop("latency_notes"), "playback_fps": fps}
     out.update(latency)
-    out["notes"].append(f"playback: {fps:.1f} frames per second (target >= 30)")
+    out["notes"].append(f"playback: {fps:.1f} frames per second (the player runs at {FPS:.0f})")
     chromium = shutil.which("chromium")
     if chromium:
         try:
