@@ -239,9 +239,10 @@ def _page_ready(chromium: str, loads: int, watch: float = 8.0) -> dict:
 # In the page: snapshot every chart's data, then note the last input event (a click's pointerup,
 # a key) and the moment every chart holds new data; window.__webvizEdit gets the difference (ms).
 _ARM_EDIT = """() => {
-  const charts = () => Object.values(window.__viserTestpoints.uplots).map(c => c.chart);
-  const before = charts().map(u => u.data);
   const w = window;
+  if (w.__webvizDisarm) w.__webvizDisarm();  // an edit that timed out: its watch ends here
+  const charts = () => Object.values(w.__viserTestpoints.uplots).map(c => c.chart);
+  const before = charts().map(u => u.data);
   w.__webvizEdit = null;
   w.__webvizInput = null;
   const mark = () => { w.__webvizInput = performance.now(); };
@@ -252,11 +253,15 @@ _ARM_EDIT = """() => {
     if (w.__webvizInput !== null && now.length === before.length
         && now.every((d, i) => d !== before[i])) {
       w.__webvizEdit = performance.now() - w.__webvizInput;
-      clearInterval(poll);
-      document.removeEventListener("pointerup", mark, true);
-      document.removeEventListener("keydown", mark, true);
+      w.__webvizDisarm();
     }
   }, 2);
+  w.__webvizDisarm = () => {
+    clearInterval(poll);
+    document.removeEventListener("pointerup", mark, true);
+    document.removeEventListener("keydown", mark, true);
+    w.__webvizDisarm = null;
+  };
 }"""
 
 
