@@ -427,3 +427,55 @@ def test_joint_values_outside_their_range_are_flagged_in_the_list(session):
     assert "| 2 |" in session.waypoints.list.content
     assert "✗ shoulder outside its range" in session.waypoints.list.content
     assert session.rec.notes[-1][0] == "Cannot plan"  # the planner refuses it
+
+
+def gizmos(s):
+    """The waypoints' scene nodes that are drag gizmos."""
+    handles = s.scene.handles
+    return [i for i, h in enumerate(handles) if isinstance(h, viser.TransformControlsHandle)]
+
+
+def test_one_gizmo_rides_the_selected_waypoint_and_a_click_on_a_ball_selects(session):
+    st = session.state
+    P = [np.array(p) for p in st.positions()]
+    assert len(P) >= 3 and gizmos(session) == [st.selected]
+    for i in (2, 0, 1):  # a ray from above through each ball, off its centre but inside PICK
+        session.on_scene_click(P[i] + [0.012, 0.0, 1.0], (0.0, 0.0, -1.0))
+        settle(session)
+        assert st.selected == i and len(st.waypoints) == len(P)  # selected, nothing added
+        assert gizmos(session) == [i] and session.waypoints.pick.value == str(i + 1)
+        np.testing.assert_allclose(session.scene.handles[i].position, P[i], atol=1e-7)
+        np.testing.assert_allclose(  # the entry shows the selected waypoint, in mm
+            [float(v) for v in entry(session)], P[i] * 1000.0, atol=0.05
+        )
+    # the nearest ball along the ray wins: a ray along the line through balls 0 and 1
+    d = P[1] - P[0]
+    session.on_scene_click(P[0] - 0.5 * d, d)
+    assert st.selected == 0
+    session.on_scene_click(P[1] + 0.5 * d, -d)
+    assert st.selected == 1
+    # just outside the ball: a new waypoint where the ray meets the click plane
+    session.waypoints.plane.value = round(float(P[2][2]), 3)
+    session.on_scene_click(P[2] + [0.03, 0.0, 1.0], (0.0, 0.0, -1.0))
+    settle(session)
+    assert len(st.waypoints) == len(P) + 1 and st.selected == len(P)
+    assert gizmos(session) == [len(P)]
+    # the list's picker, Delete and Up move the gizmo with the selection
+    session.waypoints.pick.value = "1"
+    assert st.selected == 0 and gizmos(session) == [0]
+    session.edit_waypoints("Delete")
+    settle(session)
+    assert gizmos(session) == [st.selected] == [0]
+    session.select("3")
+    session.edit_waypoints("Up")
+    settle(session)
+    assert gizmos(session) == [st.selected] == [1]
+
+
+def test_a_pick_needs_a_ray_towards_the_ball(session):
+    P = session.state.positions()
+    scene = session.scene
+    assert scene.pick(P[0] + np.array([0.0, 0.0, 1.0]), (0.0, 0.0, 1.0)) is None  # away from it
+    assert scene.pick(P[0] + np.array([0.0, 0.0, 1.0]), (0.0, 0.0, 0.0)) is None  # no direction
+    assert scene.pick(P[0] + np.array([0.0, 0.0, 1.0]), (0.0, 0.0, -3.0)) == 0  # any length
+    assert scene.pick(P[0] + np.array([0.016, 0.0, 1.0]), (0.0, 0.0, -1.0)) is None

@@ -63,9 +63,18 @@ def test_a_click_in_the_scene_adds_a_waypoint(tab):
     assert tab.session.wait_idle()
 
 
-def test_dragging_a_waypoint_gizmo_replans(tab):
+def test_a_click_on_a_waypoint_selects_it_and_its_gizmo_drags_it(tab):
     s = tab.session
+    n = len(s.state.waypoints)
+    s.select(str(n))  # the gizmo on the last waypoint: waypoint 2 has none
+    assert s.wait_idle()
+    assert tab.wait_for(lambda: tab.page.evaluate(GIZMOS) == [f"/waypoints/wp{n - 1}"])
     before, plans = s.state.waypoints[1].copy(), s.planner.planned
+    x, y = tab.page.evaluate(PROJECT, ["/waypoints/wp1", 0.0, 0.0, 0.0])
+    tab.page.mouse.click(x, y)  # on waypoint 2's ball: selected, not a new waypoint
+    assert tab.wait_for(lambda: s.state.selected == 1 and s.waypoints.pick.value == "2")
+    assert s.wait_idle() and len(s.state.waypoints) == n
+    assert tab.wait_for(lambda: tab.page.evaluate(GIZMOS) == ["/waypoints/wp1"])
     # the gizmo's vertical arrow (three.js is y-up: viser's z is three's y)
     x, y = tab.page.evaluate(PROJECT, ["/waypoints/wp1", 0.0, 0.03, 0.0])
     tab.page.mouse.move(x, y)
@@ -80,6 +89,15 @@ def test_dragging_a_waypoint_gizmo_replans(tab):
     np.testing.assert_allclose(
         tool, s.state.waypoints[1], atol=1e-9
     )  # planned through the new spot
+    assert tab.page.evaluate(GIZMOS) == ["/waypoints/wp1"]  # still one gizmo, on waypoint 2
+
+
+# The page's scene nodes that are drag gizmos (viser's transform controls), the IK target's
+# aside, from the page's own scene tree.
+GIZMOS = """() => Object.entries(window.__viserSceneTree.getState())
+  .filter(([n, v]) => v.message && v.message.type === "TransformControlsMessage"
+          && n !== "/ik_target")
+  .map(([n]) => n).sort()"""
 
 
 def test_the_csv_download_is_a_valid_trajectory(tab, tmp_path):

@@ -16,6 +16,7 @@ from . import model
 PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)  # the tool path, and where it breaks a limit
 PATH_GREY = (170, 170, 170)  # a path that is not the current settings' plan
 OK_GREEN, BAD_RED, IK_BLUE = (40, 170, 80), (220, 40, 40), (60, 140, 255)
+BALL, PICK = 0.01, 0.015  # m: a waypoint ball's radius; a click this close to it selects it
 
 
 def wxyz(R: np.ndarray) -> np.ndarray:
@@ -51,7 +52,10 @@ class Scene:
         self.ik_gizmo = sc.add_transform_controls("/ik_target", scale=0.12, visible=False)
         self.ik_ball = sc.add_icosphere("/ik_target/ball", radius=0.012, color=IK_BLUE)
         self.ik_gizmo.on_update(lambda _: on_ik())
-        self.handles: list = []
+        self.handles: list = []  # per waypoint its scene node (the selected one's: the gizmo)
+        self._points: list = []
+        self._flags: list = []
+        self.selected = 0
 
         @sc.on_click()
         def _(event) -> None:
@@ -96,24 +100,55 @@ class Scene:
                 self.now_marker.position = T[:3, 3]
                 self.now_marker.visible = True
 
-    def set_waypoints(self, points, flags) -> None:
+    def set_waypoints(self, points, flags, selected: int = 0) -> None:
+        """Each waypoint a numbered ball (green: reachable, red: not); the ``selected`` one's
+        ball rides the one drag gizmo. One gizmo, however many waypoints: each gizmo is
+        dozens of meshes the page draws every frame, and a view full of arrows hides the
+        motion. A click on a ball selects it (see ``pick``)."""
         for h in self.handles:
             h.remove()
         self.handles = []
-        for i, (p, ok) in enumerate(zip(points, flags)):
-            g = self.sc.add_transform_controls(
-                f"/waypoints/wp{i}", scale=0.05, disable_rotations=True, position=p
-            )
-            self.sc.add_icosphere(
-                f"/waypoints/wp{i}/ball", radius=0.01, color=OK_GREEN if ok else BAD_RED
-            )
+        self._points = [np.asarray(p, dtype=float).copy() for p in points]
+        self._flags = list(flags)
+        self.selected = max(0, min(int(selected), len(self._points) - 1))
+        for i, (p, ok) in enumerate(zip(self._points, self._flags)):
+            name = f"/waypoints/wp{i}"
+            if i == self.selected:
+                node = self.sc.add_transform_controls(
+                    name, scale=0.05, disable_rotations=True, position=p
+                )
+                node.on_update(
+                    lambda event, i=i: self.on_drag(i, event.target.position, event.phase)
+                )
+            else:
+                node = self.sc.add_frame(name, show_axes=False, position=p)
+            self.sc.add_icosphere(f"{name}/ball", radius=BALL, color=OK_GREEN if ok else BAD_RED)
             self.sc.add_label(
-                f"/waypoints/wp{i}/label",
-                f"{i + 1}" + ("" if ok else " ✗"),
-                position=(0.0, 0.0, 0.025),
+                f"{name}/label", f"{i + 1}" + ("" if ok else " ✗"), position=(0.0, 0.0, 0.025)
             )
-            g.on_update(lambda event, i=i: self.on_drag(i, event.target.position, event.phase))
-            self.handles.append(g)
+            self.handles.append(node)
+
+    def select(self, i: int) -> None:
+        """Move the gizmo to waypoint ``i`` (the balls and their flags as last drawn)."""
+        if self._points and i != self.selected:
+            self.set_waypoints(self._points, self._flags, i)
+
+    def pick(self, origin, direction) -> int | None:
+        """The waypoint whose ball a click's ray hits first (within PICK of its centre), or
+        None."""
+        if not self._points:
+            return None
+        o = np.asarray(origin, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        norm = float(np.linalg.norm(d))
+        if not norm > 0.0:
+            return None
+        d = d / norm
+        c = np.asarray(self._points) - o
+        along = c @ d
+        miss = np.linalg.norm(c - along[:, None] * d, axis=1)
+        hit = np.flatnonzero((along > 0.0) & (miss <= PICK))
+        return int(hit[np.argmin(along[hit])]) if hit.size else None
 
     def draw_path(self, traj, stale: bool = False) -> None:
         """The tool path, orange, and red where the motion breaks a limit; all grey when it is

@@ -347,7 +347,14 @@ class Session:
     # ------------------------------------------------------------------ waypoints
 
     def on_scene_click(self, origin, direction) -> None:
-        """A click adds a waypoint where the ray meets the plane z = the plane height."""
+        """A click on a waypoint's ball selects it (the gizmo moves there); elsewhere, with
+        *Add by clicking*, it adds a waypoint where the ray meets the plane z = the plane
+        height."""
+        with self.lock:
+            hit = self.scene.pick(origin, direction)
+        if hit is not None:
+            self.select(str(hit + 1))
+            return
         if not self.waypoints.click.value:
             return
         try:
@@ -393,9 +400,14 @@ class Session:
         self.request_replan()
 
     def select(self, value: str) -> None:
+        """Waypoint ``value`` (counted from 1, as the list shows) is the selected one: its
+        values in the entry, the gizmo on it."""
         with self.lock:
             self.state.select(value)
+            self.scene.select(self.state.selected)
             with self.silently():
+                if self.waypoints.pick.value != str(self.state.selected + 1):
+                    self.waypoints.pick.value = str(self.state.selected + 1)
                 self.waypoints.show_entry(self.state.entry_fields(), self.state.entry_texts())
 
     def enter_waypoint(self) -> None:
@@ -432,7 +444,7 @@ class Session:
     def _refresh_waypoints(self) -> None:
         st = self.state
         notes = st.notes()
-        self.scene.set_waypoints(st.positions(), [not n for n in notes])
+        self.scene.set_waypoints(st.positions(), [not n for n in notes], st.selected)
         with self.silently():
             self.waypoints.show(st.view(notes))
 

@@ -18,8 +18,9 @@ class WaypointsPanel:
             gui.add_markdown(
                 "Click in the scene to add a waypoint on the horizontal plane "
                 "at the height below (the tool holds the orientation it has "
-                "now); drag a waypoint's arrows to move it, or type its values "
-                "below and press *Set waypoint*."
+                "now). Click a waypoint's ball to select it; drag the selected "
+                "waypoint's arrows to move it, or type its values below and press "
+                "*Set waypoint*."
             )
             self.click = gui.add_checkbox("Add by clicking", True)
             self.plane = gui.add_slider("Click plane height (m)", 0.0, 1.5, 0.005, 0.25)
