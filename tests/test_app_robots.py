@@ -152,3 +152,50 @@ def test_package_paths_resolve_against_given_directories(tmp_path):
     (tmp_path / "meshes" / "a.stl").write_text("solid a\nendsolid a\n")
     assert meshes.resolve(arm, "package://mypkg/meshes/a.stl") == tmp_path / "meshes" / "a.stl"
     assert meshes.resolve(arm, "package://otherpkg/meshes/a.stl") is None
+
+
+def test_links_of_one_colour_go_as_plain_meshes_in_the_colour_the_page_showed(server):
+    """A link of one colour is sent as vertices and faces (drawn in the frame it arrives), not
+    as a GLB the page parses asynchronously; its colour is the URDF's as written, or for a mesh
+    file's material the sRGB of the linear glTF base colour its GLB had."""
+    import trimesh
+
+    from webviz.ui import scene as scene_mod
+
+    box = trimesh.creation.box()
+    box.visual.face_colors = (237, 124, 33, 255)
+    assert scene_mod.solid_color(box) == ((237, 124, 33), None)
+    box.visual.face_colors[0] = (0, 0, 0, 255)  # two colours: stays a GLB
+    assert scene_mod.solid_color(box) is None
+    pbr = trimesh.visual.material.PBRMaterial(baseColorFactor=(16, 16, 16, 128))
+    box.visual = trimesh.visual.TextureVisuals(material=pbr)
+    (rgb, opacity) = scene_mod.solid_color(box)
+    lin = 16 / 255  # glTF's linear 0.0627 is sRGB 0.2777: 71 of 255
+    assert rgb == (round(255 * (1.055 * lin ** (1 / 2.4) - 0.055)),) * 3 == (71, 71, 71)
+    assert opacity == pytest.approx(128 / 255)
+    image = trimesh.visual.material.PBRMaterial(
+        baseColorFactor=(255, 255, 255, 255), baseColorTexture=np.zeros((2, 2, 3), np.uint8)
+    )
+    box.visual = trimesh.visual.TextureVisuals(material=image)
+    assert scene_mod.solid_color(box) is None  # a texture: a GLB
+
+    rec = Recorder()
+    for robot in (None, "ur5"):
+        s = Session(server, webviz.load_arm(robot), notify=rec.notify, download=rec.download)
+        try:
+            model_, _ = meshes.display_model(s.arm)
+            handles = s.scene.urdf._meshes
+            assert len(handles) == len(model_.scene.geometry)
+            for h, mesh in zip(handles, model_.scene.geometry.values()):
+                solid = scene_mod.solid_color(mesh)
+                if solid is None:
+                    assert isinstance(h, viser.GlbHandle)
+                    continue
+                assert isinstance(h, viser.MeshHandle)
+                assert tuple(h.color) == solid[0]
+                assert h.vertices.shape == mesh.vertices.shape  # (placed in its link's frame)
+                np.testing.assert_array_equal(h.faces, mesh.faces)
+            if robot is None:  # webviz's arm: every link one colour
+                assert all(isinstance(h, viser.MeshHandle) for h in handles)
+        finally:
+            s.close()

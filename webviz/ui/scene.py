@@ -23,6 +23,54 @@ def wxyz(R: np.ndarray) -> np.ndarray:
     return viser.transforms.SO3.from_matrix(R).wxyz
 
 
+def solid_color(mesh) -> tuple | None:
+    """(sRGB 0-255, opacity or None) of a trimesh drawn in one colour without a texture, else
+    None. A URDF's material colour (one face or vertex colour) is shown as it is written, as
+    RViz shows it; a mesh file's material keeps the look its GLB had (glTF takes a base colour
+    as linear: it is converted to the sRGB that viser's plain meshes take)."""
+    visual = mesh.visual
+    kind = getattr(visual, "kind", None)
+    if kind in ("face", "vertex"):
+        colors = np.asarray(visual.face_colors if kind == "face" else visual.vertex_colors)
+        if len(colors) == 0 or np.any(colors != colors[0]):
+            return None
+        rgba = colors[0].astype(float) / 255.0
+        srgb = rgba[:3]
+    elif kind == "texture":
+        material = visual.material
+        if any(getattr(material, k, None) is not None for k in ("image", "baseColorTexture")):
+            return None
+        base = getattr(material, "baseColorFactor", None)
+        if base is None:
+            return None
+        base = np.asarray(base)
+        rgba = np.concatenate([base.astype(float), [1.0]])[:4]
+        if base.dtype.kind in "ui":
+            rgba[: len(base)] /= 255.0
+        lin = np.clip(rgba[:3], 0.0, 1.0)
+        srgb = np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1.0 / 2.4) - 0.055)
+    else:
+        return None
+    rgb = tuple(int(round(255.0 * c)) for c in np.clip(srgb, 0.0, 1.0))
+    alpha = float(np.clip(rgba[3] if len(rgba) > 3 else 1.0, 0.0, 1.0))
+    return rgb, (None if alpha >= 1.0 else alpha)
+
+
+def _add_mesh(sc, glb, name, mesh, **kw):
+    """``mesh`` as plain vertices and faces when it has one colour, else through ``glb``."""
+    solid = solid_color(mesh)
+    if solid is None or kw:
+        return glb(name, mesh, **kw)
+    rgb, opacity = solid
+    return sc.add_mesh_simple(
+        name,
+        np.asarray(mesh.vertices, dtype=np.float32),
+        np.asarray(mesh.faces, dtype=np.uint32),
+        color=rgb,
+        opacity=opacity,
+    )
+
+
 class Scene:
     """``on_click(origin, direction)``, ``on_drag(i, position, phase)`` and ``on_ik()`` are the
     session's handlers."""
@@ -72,7 +120,17 @@ class Scene:
                 warnings.simplefilter("ignore", UserWarning)
                 self.urdf.remove()
         self.arm = arm
-        self.urdf = ViserUrdf(self.target, urdf, root_node_name="/robot")
+        sc = self.sc
+        glb = sc.add_mesh_trimesh
+        # ViserUrdf sends every link as a GLB, which the page parses asynchronously: the
+        # robot came last, after the panels and the first render (0.5 s later in software
+        # WebGL). A link of one colour goes as plain vertices and faces instead, drawn in the
+        # frame it arrives; textured or multi-coloured links stay GLB.
+        sc.add_mesh_trimesh = lambda name, mesh, **kw: _add_mesh(sc, glb, name, mesh, **kw)
+        try:
+            self.urdf = ViserUrdf(self.target, urdf, root_node_name="/robot")
+        finally:
+            del sc.add_mesh_trimesh
         names = self.urdf.get_actuated_joint_names()
         index = {n: i for i, n in enumerate(arm.joint_names)}
         self._slots = [index.get(n) for n in names]
