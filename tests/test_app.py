@@ -501,3 +501,40 @@ def test_compare_view_rows_paths_and_errors(session):
         session.compare.boxes[method].value = False
     settle(session)
     assert session.scene.compare_paths == {}
+
+
+def test_a_new_tab_has_its_first_plan_when_its_session_is_built(server, arm):
+    """The first plan is made with the tab's panels (one batch to the page: see
+    test_browser_lab), not later on the planner's thread."""
+    from webviz.ui.session import Session
+
+    from conftest import Recorder
+
+    buffer = server._websock_server.get_message_buffer()  # viser's (private) send buffer
+    pushed = []  # (message type, inside an atomic block) of every message written
+    push = buffer.push
+
+    def record(message):
+        pushed.append((type(message).__name__, buffer.atomic_counter > 0))
+        push(message)
+
+    rec = Recorder()
+    buffer.push = record
+    try:
+        s = Session(server, arm, notify=rec.notify, download=rec.download)
+    finally:
+        del buffer.push
+    try:
+        # all of it written in one atomic block: viser sends it in consecutive windows
+        assert pushed and all(inside for _, inside in pushed), [t for t, i in pushed if not i]
+        kinds = {t for t, _ in pushed}
+        assert {"MeshMessage", "GuiUplotMessage", "LineSegmentsMessage"} <= kinds
+        assert "GlbMessage" not in kinds  # webviz's arm: every link one colour
+        assert s.state.outcome is not None and s.state.stale == ""
+        assert s.planner.requested == 0  # made here, not requested of the planner
+        traj = s.state.outcome.traj
+        assert s.plots.plots["pos"].data[0][-1] == pytest.approx(traj.t[-1])
+        assert s.scene.path is not None
+        assert "Planning" not in s.status.content
+    finally:
+        s.close()

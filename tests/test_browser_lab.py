@@ -155,6 +155,28 @@ def test_a_new_plans_plots_come_in_a_batch_without_scene_messages(tab):
     assert any(u == path for b in batches for _, u, _ in b if b not in carrying)
 
 
+def test_a_new_tab_gets_its_robot_panels_and_first_plan_in_one_burst(tab):
+    """What a new tab shows (robot meshes, the four charts, the first plan's plot data and
+    path) arrives as one burst of consecutive batches (viser splits it in windows of 128
+    messages): the page draws it in the same frames, none of it waiting behind the others'
+    first layout."""
+    plots = {uuid(h) for h in tab.session.plots.plots.values()}
+    batches = [b for _, b in tab.page.evaluate("window.__webvizBatches")]
+
+    def where(found) -> set:
+        return {i for i, b in enumerate(batches) for m in b if found(*m)}
+
+    robot = where(lambda t, name, _: t == "MeshMessage" and str(name).startswith("/robot/"))
+    charts = where(lambda t, u, _: t == "GuiUplotMessage" and u in plots)
+    data = where(lambda t, u, keys: t == "GuiUpdateMessage" and u in plots and "data" in keys)
+    path = where(lambda t, name, _: t == "LineSegmentsMessage" and name == "/path")
+    burst = robot | charts | data | path  # viser's windows hold at most 128 messages each
+    assert robot and charts and data and path, (robot, charts, data, path)
+    assert burst == set(range(min(burst), max(burst) + 1)) and len(burst) <= 4, burst
+    # every link of webviz's arm is one colour: sent as a plain mesh, none as a GLB
+    assert not where(lambda t, name, _: t == "GlbMessage" and str(name).startswith("/robot/"))
+
+
 def test_arrow_keys_on_a_slider_move_the_slider_not_the_camera(tab):
     s = tab.session
     tab.tab("Arm")

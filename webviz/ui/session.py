@@ -57,26 +57,35 @@ class Session:
         self._scene_thread: threading.Thread | None = None  # sends a plan's scene after its GUI
         self._local = threading.local()  # see quiet
         self._closed = threading.Event()
-        self.scene = Scene(
-            target,
-            arm,
-            size=self.state.size,
-            on_click=self.on_scene_click,
-            on_drag=self.on_waypoint_drag,
-            on_ik=self.solve_ik,
-        )
-        self._build_gui()
-        self._refresh_waypoints()
-        self._show_q()
-        if self.scene.note:
-            self._error("Meshes", self.scene.note)
-        self.planner = Planner(
-            self.replan_now,
-            lambda exc: self._error("Unexpected error", f"{type(exc).__name__}: {exc}"),
-            self._closed,
-        )
-        self.player = Player(self._tick, self._closed)
-        self.request_replan()
+        # A new tab's robot, panels, waypoints and first plan travel as one batch (viser's
+        # atomic block), the first plan made here rather than on the planner's thread: the page
+        # lays them out and draws them in the same frames. (Sent as they were written, the
+        # first plan's plots could land behind the panels' first layout, 0.3-0.5 s later
+        # under software WebGL.)
+        with target.atomic():
+            self.scene = Scene(
+                target,
+                arm,
+                size=self.state.size,
+                on_click=self.on_scene_click,
+                on_drag=self.on_waypoint_drag,
+                on_ik=self.solve_ik,
+            )
+            self._build_gui()
+            self._refresh_waypoints()
+            self._show_q()
+            if self.scene.note:
+                self._error("Meshes", self.scene.note)
+            self.planner = Planner(
+                self.replan_now,
+                lambda exc: self._error("Unexpected error", f"{type(exc).__name__}: {exc}"),
+                self._closed,
+            )
+            self.player = Player(self._tick, self._closed)
+            try:
+                self.replan_now(first=True)
+            except Exception as exc:  # as on the planner's thread: said, and the tab goes on
+                self._error("Unexpected error", f"{type(exc).__name__}: {exc}")
 
     def _build_gui(self) -> None:
         """The controls in the main panel, docked left; the plots and limits in a panel docked
@@ -177,10 +186,12 @@ class Session:
                 self.trajectory.set_limits(new, st.limits[new], st.arm)
         self.request_replan()
 
-    def replan_now(self) -> model.Outcome | None:
+    def replan_now(self, first: bool = False) -> model.Outcome | None:
         """Plan the current waypoints with the current settings and show the result.
 
         On failure the previous trajectory stays on screen and the user gets a notification.
+        ``first``: the tab's first plan, sent with the tab's panels and scene (nothing is on
+        screen yet for its GUI to overtake: see ``_gui_first``).
         """
         served = self.planner.requested  # a request after this one supersedes the compare
         self._planning = token = object()
@@ -217,7 +228,10 @@ class Session:
             st.play_t = min(st.play_t, outcome.traj.duration)
             self._show_outcome(outcome, settings)
             methods = self.compare.methods()
-        self._gui_first(outcome)
+        if first:
+            self._show_outcome_scene(outcome)
+        else:
+            self._gui_first(outcome)
 
         def progress(k: int, n: int) -> None:
             with self.lock:
