@@ -390,3 +390,15 @@ def test_the_y_axes_widen_for_long_tick_labels(session):
     jerk = session.plots.plots["jerk"]
     assert jerk.axes[1]["size"] > session.plots.plots["pos"].axes[1]["size"]
     assert jerk.axes[1]["size"] >= 22 + 7 * len("-20,000,000,000")
+
+
+def test_the_time_axis_stacks_ticks_values_and_label_without_overlap(session):
+    """uPlot stacks a bottom axis as tick, gap, values (one line of the axis font) within
+    ``size``, then the label within ``labelSize``: the values' line must fit above the label."""
+    for handle in session.plots.plots.values():
+        x = handle.axes[0]
+        font_px = int(x["font"].split("px")[0].split()[-1])
+        label_px = int(x["labelFont"].split("px")[0].split()[-1])
+        assert x["label"] == "t (s)"
+        assert x["ticks"]["size"] + x["gap"] + font_px + 2 <= x["size"]  # (2 px: descenders)
+        assert x["labelGap"] + label_px <= x["labelSize"]

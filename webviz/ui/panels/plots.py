@@ -98,11 +98,14 @@ class PlotsPanel:
 
 
 def _axes(y_size: int) -> tuple:
-    """The time axis, and a y axis ``y_size`` px wide."""
+    """The time axis (its ticks, values and label stacked in 22 + 13 px without overlap: short
+    ticks, a small gap), and a y axis ``y_size`` px wide."""
     return (
         {
             "label": "t (s)",
             "size": 22,
+            "ticks": {"size": 4},
+            "gap": 2,
             "labelSize": 13,
             "labelGap": 1,
             "labelFont": "bold 11px sans-serif",
