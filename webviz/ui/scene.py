@@ -1,5 +1,6 @@
-"""The 3D scene of one tab: the robot with its meshes, the tool frame, the waypoints' gizmos, the
-tool path (red where a limit breaks), the compared paths and the IK gizmo."""
+"""The 3D scene of one tab: the robot with its meshes, the tool frame, the waypoints (numbered
+balls, the selected one on the drag gizmo), the tool path (red where a limit breaks), the
+compared paths and the IK gizmo."""
 
 from __future__ import annotations
 
