@@ -46,7 +46,7 @@ from scipy.interpolate import PPoly
 from scipy.linalg.lapack import dgtsv
 
 from ..errors import InfeasibleError, InvalidInputError
-from ..ppoly import PiecewisePoly
+from ..ppoly import PiecewisePoly, _factors
 from ._base import Built, Law, LawInput, Option
 from .spline import KNOTS, _knots
 
@@ -513,8 +513,7 @@ def _usage(pp: PiecewisePoly, kind: np.ndarray, axis: np.ndarray, vmax, amax) ->
     c = pp.c[np.arange(len(h)), :, axis]  # (N, n + 1): each interval's named axis
     share = []
     for nu, lim in ((1, vmax), (2, amax)):
-        factors = np.arange(nu, n + 1) if nu == 1 else np.arange(2, n + 1) * np.arange(1, n)
-        dc = c[:, nu:] * factors  # the nu-th derivative's coefficients (N, n + 1 - nu)
+        dc = c[:, nu:] * _factors(n, nu)  # the nu-th derivative's coefficients (N, n + 1 - nu)
         end = np.abs((dc * hk[:, : n + 1 - nu]).sum(axis=1))
         share.append(np.maximum(np.abs(dc[:, 0]), end) / lim[axis])
     return np.where(kind == 0, *share)
