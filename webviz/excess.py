@@ -150,7 +150,7 @@ def path_impulses(cover, robot: dict, arm, k: float = 1.0) -> list[Violation]:
         return out
     order = np.argsort(cover.a, kind="stable")
     a, b = cover.a[order], cover.b[order]
-    Fa, Fb = cover.Fa["q"][:, order], cover.Fb["q"][:, order]
+    Fa, Fb = cover.F["q"][0][:, order], cover.F["q"][2][:, order]  # at the starts, the ends
     for nu, q in ((2, "acc"), (3, "jerk")):
         lim = robot.get(q)
         if lim is None:

@@ -115,26 +115,6 @@ def _integrate(du: np.ndarray, value) -> np.ndarray:
     return out
 
 
-def atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """theta = atan2(y, x), from theta' = (x y' - y x') / (x^2 + y^2)."""
-    K = min(len(x), len(y)) - 1
-    x, y = np.broadcast_arrays(x[: K + 1], y[: K + 1])
-    if K == 0:
-        return np.arctan2(y, x)
-    num = mul(x[:K], diff(y)) - mul(y[:K], diff(x))
-    den = mul(x[:K], x[:K]) + mul(y[:K], y[:K])
-    return _integrate(div(num, den), np.arctan2(y[0], x[0]))
-
-
-def acos(x: np.ndarray) -> np.ndarray:
-    """theta = acos(x), from theta' = -x' / sqrt(1 - x^2) (|x[0]| < 1)."""
-    K = len(x) - 1
-    if K == 0:
-        return np.arccos(x)
-    w = sqrt(shifted(-mul(x[:K], x[:K]), 1.0))
-    return _integrate(-div(diff(x), w), np.arccos(x[0]))
-
-
 def sin_cos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(sin x, cos x) as jets: s' = c x', c' = -s x'."""
     K = len(x) - 1

@@ -290,21 +290,6 @@ class Cover:
     def size(self) -> int:
         return len(self.a)
 
-    @property
-    def Fa(self) -> dict:
-        """key -> jets (K + 1, intervals, C) at each interval's start (views)."""
-        return {key: F[0] for key, F in self.F.items()}
-
-    @property
-    def Fm(self) -> dict:
-        """key -> jets at each interval's middle (views)."""
-        return {key: F[1] for key, F in self.F.items()}
-
-    @property
-    def Fb(self) -> dict:
-        """key -> jets at each interval's end (views)."""
-        return {key: F[2] for key, F in self.F.items()}
-
     # -- the models ---------------------------------------------------------------------
 
     def _rows(self, checks, idx) -> np.ndarray:
