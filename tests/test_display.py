@@ -107,7 +107,7 @@ def test_a_non_finite_percent_is_a_dash_with_the_peak(seed):
     m2 = replace(m, percent=percent)
     for html in (
         display.limits_table(o.traj, m2),
-        display.limits_table(o.traj, m2, table=replay.TABLE, red=replay.RED_CELL),
+        display.limits_table(o.traj, m2, table=replay.TABLE),
     ):
         rows = body_rows(html)
         peak = m.peak["acc"][1] * display.DEG
@@ -124,7 +124,7 @@ def test_names_are_escaped(tmp_path):
     for o in (outcome(arm), outcome(arm, "task")):
         html = model.limits_table(o)
         assert "<td>j&lt;1&amp;</td>" in html and "j<1" not in html
-    page_table = display.limits_table(o.traj, o.metrics, table=replay.TABLE, red=replay.RED_CELL)
+    page_table = display.limits_table(o.traj, o.metrics, table=replay.TABLE)
     assert "<td>j&lt;1&amp;</td>" in page_table
 
 
@@ -145,12 +145,10 @@ def test_the_joint_table_appears_in_task_space_only(scara):
 def test_each_caller_keeps_its_styling(scara):
     o = outcome(scara, "task", "quintic", fastest=False, duration=0.2)
     app = model.limits_table(o)
-    page = display.limits_table(
-        o.traj, o.metrics, table=replay.TABLE, red=replay.RED_CELL, note=replay.NOTE
-    )
+    page = display.limits_table(o.traj, o.metrics, table=replay.TABLE, note=replay.NOTE)
     assert app.startswith(model.TABLE) and app.count(model.TABLE) == 2 and model.RED in app
     assert page.startswith('<table class="wv-table">') and page.count(replay.TABLE) == 2
-    assert replay.RED_CELL in page and "<p class='wv-note'>" in page
+    assert display.RED in page and "<p class='wv-note'>" in page
     # the same content: only the tags differ
     plain = display.limits_table(o.traj, o.metrics)
     swap = {model.TABLE: "<table>", model.RED: display.RED, model.NOTE: "<p>"}

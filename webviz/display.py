@@ -5,7 +5,8 @@ Everything inside webviz is SI: rad for a revolute joint, m for a prismatic one 
 tool. What a person reads is shown in display units: a revolute joint in degrees, a prismatic
 one in mm, the tool in m; each rate adds its /s, /s², /s³. ``joint_scales`` and
 ``axis_scales`` are the factors SI -> display, ``units`` the labels, ``limits_table`` the HTML
-table of each axis's peak and its share of the limit (the caller gives its own styling).
+table of each axis's peak and its share of the limit (the caller gives its own table tags);
+``QUANTITIES``, ``TITLES`` and ``PALETTE`` name and colour the plots.
 """
 
 from __future__ import annotations
@@ -25,7 +26,10 @@ DEG = math.degrees(1.0)  # display units (degrees) per radian
 MM = 1000.0  # display units (mm) per metre, for a prismatic joint
 SUFFIX = {"pos": "", "vel": "/s", "acc": "/s²", "jerk": "/s³"}
 RATES = ("vel", "acc", "jerk")  # the limits table's columns
-RED = 'style="color:#d62728;font-weight:bold"'  # the default mark of a cell over its limit
+RED = 'style="color:#d62728;font-weight:bold"'  # the mark of a cell over its limit
+QUANTITIES = ("pos", "vel", "acc", "jerk")  # the four plots, in order
+TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
+PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
 
 
 def joint_units(arm: Arm) -> tuple[str, ...]:
@@ -57,11 +61,11 @@ def _num(value: float) -> str:
     return "0" if abs(value) < 1e-9 else f"{value:.3g}"
 
 
-def _cell(pct: float, peak: float, red: str) -> str:
+def _cell(pct: float, peak: float) -> str:
     """One table cell: the % of the limit and the peak; over 100 % in red; no limit: "–"."""
     if not math.isfinite(pct):
         return f"<td>– ({_num(peak)})</td>"
-    style = f" {red}" if pct > 100 + 1e-7 else ""
+    style = f" {RED}" if pct > 100 + 1e-7 else ""
     return f"<td{style}>{pct:.0f} % ({_num(peak)})</td>"
 
 
@@ -73,11 +77,9 @@ def _rows(corner: str, heads, names, cells) -> str:
     return "".join(rows)
 
 
-def limits_table(
-    traj: Trajectory, m: Metrics, *, table: str = "<table>", red: str = RED, note: str = "<p>"
-) -> str:
+def limits_table(traj: Trajectory, m: Metrics, *, table: str = "<table>", note: str = "<p>") -> str:
     """HTML: per planned axis the peak velocity, acceleration and jerk (display units) and
-    its % of the limit; over 100 % and impulses marked ``red`` (an attribute string), an axis
+    its % of the limit; over 100 % and impulses in red (``RED``), an axis
     without a limit "– (peak)". In task space a second table, after the ``note`` paragraph,
     gives the robot's joints against their own limits. ``table``: the opening <table> tag;
     ``note``: the opening <p> tag. Names are escaped."""
@@ -87,9 +89,9 @@ def limits_table(
         row = []
         for q in RATES:
             if m.impulsive[q][i]:
-                row.append(f"<td {red}>impulsive</td>")
+                row.append(f"<td {RED}>impulsive</td>")
             else:
-                row.append(_cell(float(m.percent[q][i]), float(m.peak[q][i]) * k[i], red))
+                row.append(_cell(float(m.percent[q][i]), float(m.peak[q][i]) * k[i]))
         cells.append(row)
     heads = [f"{q} ({units(traj.space, q, traj.arm)})" for q in RATES]
     out = table + _rows("axis", heads, traj.axis_names, cells) + "</table>"
@@ -98,7 +100,7 @@ def limits_table(
         kj = joint_scales(traj.arm)
         cells = [
             [
-                _cell(float(m.joint_percent[q][i]), float(m.joint_peak[q][i]) * kj[i], red)
+                _cell(float(m.joint_percent[q][i]), float(m.joint_peak[q][i]) * kj[i])
                 for q in quantities
             ]
             for i in range(len(traj.joint_names))

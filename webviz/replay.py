@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .display import axis_scales, limits_table, units
+from .display import PALETTE, QUANTITIES, TITLES, axis_scales, limits_table, units
 from .errors import InvalidInputError
 from .trajectory import Trajectory
 
@@ -49,12 +49,8 @@ FPS = 30.0  # recorded frames per second of trajectory time
 MAX_FRAMES = 3600  # at most (two minutes at 30 fps; longer motions get fewer per second)
 RED = "#d62728"
 GREEN = "#2ca02c"
-RED_CELL = f'style="color:{RED};font-weight:bold"'  # a limits-table cell over its limit
 TABLE, NOTE = '<table class="wv-table">', "<p class='wv-note'>"  # the limits table's tags
 PATH_ORANGE, PATH_RED = (250, 140, 20), (214, 39, 40)
-PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
-QUANTITIES = ("pos", "vel", "acc", "jerk")
-TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
 DATA_ID = "webviz-replay-data"
 _MUTE = threading.Lock()
 
@@ -284,7 +280,7 @@ def _panel(traj: Trajectory, m, violations, audit: str) -> str:
         '<canvas class="wv-cursor"></canvas></div>'
         for q in QUANTITIES
     )
-    table = limits_table(traj, m, table=TABLE, red=RED_CELL, note=NOTE)
+    table = limits_table(traj, m, table=TABLE, note=NOTE)
     return (
         '<div id="webviz-panel"><h1>webviz replay</h1>'
         f'<p class="wv-about">{about}</p>'

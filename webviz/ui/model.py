@@ -17,7 +17,18 @@ import numpy as np
 
 from .. import display
 from ..arm import Arm
-from ..display import DEG, SUFFIX, axis_scales, joint_scales, units  # noqa: F401 (re-exported)
+from ..display import (  # noqa: F401 (re-exported)
+    DEG,
+    MM,
+    PALETTE,
+    QUANTITIES,
+    RED,
+    SUFFIX,
+    TITLES,
+    axis_scales,
+    joint_scales,
+    units,
+)
 from ..errors import WebvizError
 from ..kinematics import fk, ik, ik_numeric, resolved_rate, tool_pose, tool_target
 from ..laws import LAWS
@@ -27,11 +38,8 @@ from ..planning import plan
 from ..robot_arm5 import pitch_grid_ik
 from ..trajectory import Trajectory
 
-QUANTITIES = ("pos", "vel", "acc", "jerk")
-TITLES = {"pos": "position", "vel": "velocity", "acc": "acceleration", "jerk": "jerk"}
-PALETTE = ("#e6550d", "#3182bd", "#31a354", "#756bb1", "#d6616b", "#636363", "#bcbd22", "#17becf")
 SEED_WAYPOINTS = ((0.15, 0.15, 0.35), (0.16, -0.05, 0.25), (0.16, 0.05, 0.25))
-MM_PER_DEG = 1000.0 / DEG  # a sliding joint's display number per revolute one (mm vs deg)
+MM_PER_DEG = MM / DEG  # a sliding joint's display number per revolute one (mm vs deg)
 
 
 def display_scale(space: str) -> float:
@@ -299,7 +307,6 @@ def plot_data(traj: Trajectory) -> tuple[dict, dict]:
     return plots, series
 
 
-RED = 'style="color:#d62728;font-weight:bold"'
 TABLE = '<table style="width:100%;font-size:0.85em;border-collapse:collapse">'
 NOTE = "<p style='font-size:0.8em;margin:0.4em 0 0'>"  # before the joints' table (task space)
 
@@ -308,7 +315,7 @@ def limits_table(outcome: Outcome) -> str:
     """HTML: per axis the peak and its % of the limit; anything over 100 % in red. In task
     space a second table gives the robot's joints against their own limits
     (``webviz.display.limits_table``, in the app's styling)."""
-    return display.limits_table(outcome.traj, outcome.metrics, table=TABLE, red=RED, note=NOTE)
+    return display.limits_table(outcome.traj, outcome.metrics, table=TABLE, note=NOTE)
 
 
 def violations_text(outcome: Outcome, limit: int = 8) -> str:
