@@ -53,23 +53,17 @@ def solid_color(mesh) -> tuple | None:
     else:
         return None
     rgb = tuple(int(round(255.0 * c)) for c in np.clip(srgb, 0.0, 1.0))
-    alpha = float(np.clip(rgba[3] if len(rgba) > 3 else 1.0, 0.0, 1.0))
+    alpha = float(np.clip(rgba[3], 0.0, 1.0))
     return rgb, (None if alpha >= 1.0 else alpha)
 
 
-def _add_mesh(sc, glb, name, mesh, **kw):
+def _add_mesh(sc, glb, name, mesh):
     """``mesh`` as plain vertices and faces when it has one colour, else through ``glb``."""
     solid = solid_color(mesh)
-    if solid is None or kw:
-        return glb(name, mesh, **kw)
+    if solid is None:
+        return glb(name, mesh)
     rgb, opacity = solid
-    return sc.add_mesh_simple(
-        name,
-        np.asarray(mesh.vertices, dtype=np.float32),
-        np.asarray(mesh.faces, dtype=np.uint32),
-        color=rgb,
-        opacity=opacity,
-    )
+    return sc.add_mesh_simple(name, mesh.vertices, mesh.faces, color=rgb, opacity=opacity)
 
 
 class Scene:
@@ -127,7 +121,7 @@ class Scene:
         # robot came last, after the panels and the first render (0.5 s later in software
         # WebGL). A link of one colour goes as plain vertices and faces instead, drawn in the
         # frame it arrives; textured or multi-coloured links stay GLB.
-        sc.add_mesh_trimesh = lambda name, mesh, **kw: _add_mesh(sc, glb, name, mesh, **kw)
+        sc.add_mesh_trimesh = lambda name, mesh: _add_mesh(sc, glb, name, mesh)
         try:
             self.urdf = ViserUrdf(self.target, urdf, root_node_name="/robot")
         finally:

@@ -85,7 +85,7 @@ class Session:
             try:
                 self.replan_now(first=True)
             except Exception as exc:  # as on the planner's thread: said, and the tab goes on
-                self._error("Unexpected error", f"{type(exc).__name__}: {exc}")
+                self.planner.on_error(exc)
 
     def _build_gui(self) -> None:
         """The controls in the main panel, docked left; the plots and limits in a panel docked
@@ -326,12 +326,13 @@ class Session:
         except Exception:  # the tab closed under us
             return
 
+        if sent is None:  # (viser's buffer not found: the pause alone)
+            sent = lambda: False  # noqa: E731
+
         def scene() -> None:
             end = time.monotonic() + GUI_FIRST
-            while sent is not None and not sent() and time.monotonic() < end:
+            while not sent() and time.monotonic() < end:
                 time.sleep(0.002)
-            if sent is None:
-                time.sleep(GUI_FIRST)
             self._show_outcome_scene(outcome)
 
         thread = threading.Thread(target=scene, daemon=True, name="webviz-scene")
@@ -401,7 +402,7 @@ class Session:
                 moved = False
             if phase == "end":
                 self._refresh_waypoints()
-            elif moved and i == self.state.selected:
+            elif moved:  # (a moved waypoint is the selected one: state.drag selects it)
                 with self.silently():
                     self.waypoints.show_entry(self.state.entry_fields(), self.state.entry_texts())
         if moved or phase == "end":
