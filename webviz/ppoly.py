@@ -165,6 +165,13 @@ class PiecewisePoly:
         t = np.asarray(t, dtype=float)
         piece = np.asarray(piece)
         d1 = self.c.shape[1]
+        if d1 == 2:  # straight pieces (the linear law's): the value and the velocity, directly
+            c = self.c[piece]
+            out = np.zeros((K + 1, len(t), self.c.shape[2]))
+            out[0] = c[:, 0] + c[:, 1] * (t - self.x[piece])[:, None]
+            if K:
+                out[1] = c[:, 1]
+            return out
         P = _powers(t - self.x[piece], d1)  # (d1, n)
         out = np.zeros((K + 1, len(t), self.c.shape[2]))
         for k in range(min(K, d1 - 1) + 1):

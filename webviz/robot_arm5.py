@@ -253,7 +253,7 @@ class _ToolPath:
         self.frames: list[int] = []  # the frames whose height needs the IK (see _certify)
 
     def evaluate(self, t, piece) -> dict:
-        P = _tool_jets(self.pp, t, piece, self.order)
+        P = self.pp.taylor(t, piece, self.order)
         q, c, _ = ik_jets(self.arm, P, self.pitch, self.roll, (self.branch,))
         q = q[:, :, 0]
         out = {"q": q, "c": c}
@@ -261,20 +261,6 @@ class _ToolPath:
             with np.errstate(invalid="ignore", over="ignore"):
                 out["z"] = frame_heights(self.arm, q, self.frames)
         return out
-
-
-def _tool_jets(pp: PiecewisePoly, t, piece, K: int) -> np.ndarray:
-    """``pp.taylor(t, piece, K)``, the tool's jets, the same numbers; for straight pieces at
-    constant speed (the linear law: degree 1) directly, the value and the velocity (every
-    higher coefficient is 0)."""
-    if pp.degree != 1:
-        return pp.taylor(t, piece, K)
-    c = pp.c[piece]  # (n, 2, 3)
-    P = np.zeros((K + 1, len(t), pp.dim))
-    P[0] = c[:, 0] + c[:, 1] * (t - pp.x[piece])[:, None]
-    if K:
-        P[1] = c[:, 1]
-    return P
 
 
 def _rho2(pp: PiecewisePoly) -> PiecewisePoly:
@@ -543,7 +529,7 @@ class TaskJoints:
         pp = path.pp
         ts = t / k
         piece = np.clip(np.searchsorted(pp.x, ts, side="right") - 1, 0, len(pp.x) - 2)
-        P = _tool_jets(pp, ts, piece, 3)
+        P = pp.taylor(ts, piece, 3)
         q, _, _ = ik_jets(path.arm, P, path.pitch, path.roll, (path.branch,))
         q = q[:, :, 0]  # (4, n, dof)
         d = jets.derivatives(q)
